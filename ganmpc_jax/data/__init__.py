@@ -1,0 +1,1 @@
+"""Shipped demonstrations (package data), read through :mod:`ganmpc_jax.demos`."""

@@ -1,0 +1,288 @@
+"""Demonstrators: brax SAC (or PPO) on our MJX envs with default physics, saved with orbax.
+
+The paper's demonstrators are SAC agents. brax 0.14.2's agents call ``jax.device_put_replicated``,
+which jax 0.10 removed; :func:`brax_compat` restores it for the duration of a brax call only (drop it
+once brax publishes its fix). Training episodes start from fresh random initial states
+(:class:`FullResetWrapper`), not from brax's cached first state.
+
+An action repeat ``r`` means the policy picks an action every ``r`` control steps and holds it; the
+recorded demonstrations hold every control step (``metadata['action_repeat']`` says ``r``).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import functools
+import json
+import pathlib
+import time
+from typing import Any, Callable, Mapping
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from brax.envs.base import Wrapper
+
+from ganmpc_jax import envs
+
+# Per-task training settings that reached the issue's quality bars (see BENCHMARKS.md).
+EXPERT_SETTINGS: dict[str, dict[str, Any]] = {
+    "cartpole": dict(algo="sac", num_timesteps=300_000, action_repeat=2, num_envs=64, batch_size=256,
+                     grad_updates_per_step=8, learning_rate=1e-3, discounting=0.99, hidden=(256, 256)),
+    "pendulum": dict(algo="sac", num_timesteps=3_000_000, action_repeat=4, num_envs=128, batch_size=256,
+                     grad_updates_per_step=16, learning_rate=1e-3, discounting=0.99, hidden=(256, 256)),
+    "cheetah": dict(algo="sac", num_timesteps=4_000_000, action_repeat=1, num_envs=128, batch_size=512,
+                    grad_updates_per_step=16, learning_rate=1e-3, discounting=0.99, hidden=(256, 256)),
+}
+
+
+@contextlib.contextmanager
+def brax_compat():
+    """Provides ``jax.device_put_replicated`` (removed in jax 0.10) while brax trains.
+
+    Only the replicate-onto-devices behaviour brax needs: each leaf gets a new leading axis, one
+    slice per device, sharded over those devices.
+    """
+    had = hasattr(jax, "device_put_replicated")
+    if not had:
+        def device_put_replicated(x, devices):
+            devices = list(devices)
+            mesh = jax.sharding.Mesh(np.array(devices), ("d",))
+            sharding = jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec("d"))
+            return jax.tree.map(
+                lambda a: jax.device_put(jnp.stack([jnp.asarray(a)] * len(devices)), sharding), x)
+        jax.device_put_replicated = device_put_replicated
+    try:
+        yield
+    finally:
+        if not had:
+            del jax.device_put_replicated
+
+
+def _full_reset_wrap(env, episode_length: int = 1000, action_repeat: int = 1, randomization_fn=None):
+    """brax's training wrapper with full resets: a finished episode restarts from a fresh draw."""
+    from brax.envs.wrappers import training as bw
+
+    if randomization_fn is not None:
+        raise ValueError("domain randomisation is not used for demonstrators")
+    return FullResetWrapper(bw.EpisodeWrapper(bw.VmapWrapper(env), episode_length, action_repeat))
+
+
+class FullResetWrapper(Wrapper):
+    """Resets finished episodes from fresh random draws (one ``lax.cond`` on the whole batch).
+
+    brax's ``AutoResetWrapper`` restarts every episode from the state cached at the first reset;
+    a demonstrator trained that way sees one initial state per env slot. This draws new ones. Our
+    episodes have a fixed length, so the whole batch finishes together and the (costly, for the
+    cheetah's 200 settling steps) reset runs once per episode, not once per step.
+    """
+
+    def reset(self, rng: jax.Array):
+        state = self.env.reset(rng)
+        state.info["reset_key"] = jax.vmap(lambda k: jax.random.fold_in(k, 1))(rng)
+        return state
+
+    def step(self, state, action):
+        if "steps" in state.info:
+            steps = jnp.where(state.done, jnp.zeros_like(state.info["steps"]), state.info["steps"])
+            state.info.update(steps=steps)
+        state = state.replace(done=jnp.zeros_like(state.done))
+        state = self.env.step(state, action)
+
+        def do_reset(state):
+            keys = jax.vmap(lambda k: jax.random.split(k, 2))(state.info["reset_key"])
+            fresh = self.env.reset(keys[:, 1])
+            done = state.done.astype(bool)
+
+            def pick(a, b):
+                return jnp.where(jnp.reshape(done, done.shape + (1,) * (a.ndim - 1)), a, b)
+
+            info = dict(state.info)
+            info["reset_key"] = keys[:, 0]
+            return state.replace(pipeline_state=jax.tree.map(pick, fresh.pipeline_state, state.pipeline_state),
+                                 obs=pick(fresh.obs, state.obs), info=info)
+
+        return jax.lax.cond(jnp.any(state.done > 0), do_reset, lambda s: s, state)
+
+
+@dataclasses.dataclass(frozen=True)
+class Expert:
+    """A trained demonstrator: brax policy parameters and what is needed to rebuild the network."""
+
+    task: str
+    params: Any  # (normalizer_params, policy_params) as brax returns them
+    config: dict
+
+    def policy(self) -> Callable[[jax.Array], jax.Array]:
+        """Deterministic policy ``obs (..., obs_dim) -> action (..., act_dim)``, jit-able."""
+        return _make_policy(self.config, self.params)
+
+
+def _networks(config: Mapping[str, Any]):
+    from brax.training.acme import running_statistics
+    from brax.training.agents.ppo import networks as ppo_networks
+    from brax.training.agents.sac import networks as sac_networks
+
+    pre = running_statistics.normalize if config["normalize_observations"] else (lambda x, y: x)
+    if config["algo"] == "sac":
+        nets = sac_networks.make_sac_networks(config["observation_size"], config["action_size"],
+                                              preprocess_observations_fn=pre,
+                                              hidden_layer_sizes=tuple(config["hidden"]))
+        return nets, sac_networks.make_inference_fn(nets)
+    nets = ppo_networks.make_ppo_networks(config["observation_size"], config["action_size"],
+                                          preprocess_observations_fn=pre,
+                                          policy_hidden_layer_sizes=tuple(config["hidden"]))
+    return nets, ppo_networks.make_inference_fn(nets)
+
+
+def _make_policy(config, params):
+    _, make_inference = _networks(config)
+    policy = make_inference(params, deterministic=True)
+
+    def act(obs):
+        action, _ = policy(obs, jax.random.PRNGKey(0))
+        return jnp.clip(action, -1.0, 1.0)
+
+    return act
+
+
+def train(task: str, *, seed: int = 0, progress_fn: Callable[[int, dict], None] | None = None,
+          num_evals: int = 8, **overrides) -> tuple[Expert, dict]:
+    """Trains a demonstrator on ``envs.make(task)`` (default physics).
+
+    Args:
+      task: one of ``envs.TASKS``.
+      seed: training seed.
+      progress_fn: called as ``progress_fn(env_steps, metrics)`` at each evaluation.
+      num_evals: evaluations during training (each costs one compile-free brax evaluation).
+      **overrides: entries of ``EXPERT_SETTINGS[task]`` to replace.
+
+    Returns:
+      ``(expert, info)`` where ``info`` holds the training wall time, env steps and last eval.
+    """
+    if task not in EXPERT_SETTINGS:
+        raise ValueError(f"task must be one of {sorted(EXPERT_SETTINGS)}, got {task!r}")
+    unknown = set(overrides) - set(EXPERT_SETTINGS[task])
+    if unknown:
+        raise ValueError(f"unknown expert setting(s) {sorted(unknown)}; allowed: {sorted(EXPERT_SETTINGS[task])}")
+    s = {**EXPERT_SETTINGS[task], **overrides}
+    env = envs.make(task)
+    progress = progress_fn or (lambda *_: None)
+    last: dict = {}
+
+    def _progress(step, metrics):
+        last.update({k: float(v) for k, v in metrics.items() if np.ndim(v) == 0})
+        progress(int(step), last)
+
+    common = dict(environment=env, num_timesteps=int(s["num_timesteps"]), episode_length=env.episode_length,
+                  action_repeat=int(s["action_repeat"]), num_envs=int(s["num_envs"]),
+                  num_eval_envs=16, learning_rate=float(s["learning_rate"]),
+                  discounting=float(s["discounting"]), seed=seed, batch_size=int(s["batch_size"]),
+                  num_evals=num_evals, normalize_observations=True, progress_fn=_progress,
+                  wrap_env_fn=_full_reset_wrap)
+    t0 = time.time()
+    with brax_compat():
+        if s["algo"] == "sac":
+            from brax.training.agents.sac import networks as sac_networks
+            from brax.training.agents.sac import train as sac
+
+            factory = functools.partial(sac_networks.make_sac_networks, hidden_layer_sizes=tuple(s["hidden"]))
+            _, params, _ = sac.train(**common, grad_updates_per_step=int(s["grad_updates_per_step"]),
+                                     max_replay_size=min(int(s["num_timesteps"]), 1_000_000),
+                                     min_replay_size=min(8192, int(s["num_timesteps"]) // 10),
+                                     network_factory=factory)
+        elif s["algo"] == "ppo":
+            from brax.training.agents.ppo import networks as ppo_networks
+            from brax.training.agents.ppo import train as ppo
+
+            factory = functools.partial(ppo_networks.make_ppo_networks,
+                                        policy_hidden_layer_sizes=tuple(s["hidden"]))
+            _, params, _ = ppo.train(**common, network_factory=factory, unroll_length=20,
+                                     num_minibatches=32, num_updates_per_batch=4, entropy_cost=1e-2)
+        else:
+            raise ValueError(f"algo must be 'sac' or 'ppo', got {s['algo']!r}")
+    wall = time.time() - t0
+    params = jax.tree.map(np.asarray, params)
+    config = dict(task=task, algo=s["algo"], hidden=list(s["hidden"]), normalize_observations=True,
+                  observation_size=env.observation_size, action_size=env.action_size,
+                  action_repeat=int(s["action_repeat"]), seed=seed, training_steps=int(s["num_timesteps"]),
+                  settings={k: (list(v) if isinstance(v, tuple) else v) for k, v in s.items()},
+                  train_wall_s=wall, device=str(jax.devices()[0].device_kind), jax=jax.__version__)
+    return Expert(task, params, config), dict(wall_s=wall, env_steps=int(s["num_timesteps"]), last_eval=last)
+
+
+def save(directory: str | pathlib.Path, expert: Expert) -> pathlib.Path:
+    """Saves ``expert`` as an orbax checkpoint ``params/`` plus ``expert.json`` in ``directory``."""
+    import orbax.checkpoint as ocp
+
+    directory = pathlib.Path(directory).absolute()
+    directory.mkdir(parents=True, exist_ok=True)
+    ckpt = ocp.StandardCheckpointer()
+    target = directory / "params"
+    ckpt.save(target, expert.params, force=True)
+    ckpt.wait_until_finished()
+    (directory / "expert.json").write_text(json.dumps(expert.config, indent=1, sort_keys=True))
+    return directory
+
+
+def load(directory: str | pathlib.Path) -> Expert:
+    """Loads an expert saved by :func:`save`; clear errors for a missing or corrupt folder."""
+    import orbax.checkpoint as ocp
+
+    directory = pathlib.Path(directory).absolute()
+    meta = directory / "expert.json"
+    if not meta.is_file():
+        raise FileNotFoundError(f"no expert at {directory}: expected {meta}")
+    config = json.loads(meta.read_text())
+    nets, _ = _networks(config)
+    # Abstract structure from a fresh init, so orbax restores the exact pytree types.
+    from brax.training.acme import running_statistics
+    from brax.training.acme import specs
+
+    norm = running_statistics.init_state(specs.Array((config["observation_size"],), jnp.dtype("float32")))
+    policy = nets.policy_network.init(jax.random.PRNGKey(0))
+    abstract = jax.tree.map(ocp.utils.to_shape_dtype_struct, (norm, policy))
+    try:
+        params = ocp.StandardCheckpointer().restore(directory / "params", abstract)
+    except Exception as e:
+        raise ValueError(f"corrupt expert checkpoint at {directory / 'params'}: {e}") from None
+    return Expert(config["task"], params, config)
+
+
+def record(env, policy: Callable[[jax.Array], jax.Array], *, num_episodes: int, seed: int,
+           action_repeat: int = 1, num_steps: int | None = None) -> dict[str, np.ndarray]:
+    """Rolls out ``policy`` from fresh initial states and records every control step.
+
+    Args:
+      env: a ``ganmpc_jax.envs`` env.
+      policy: ``obs (obs_dim,) -> action (act_dim,)``.
+      num_episodes: N, run as one vmapped batch.
+      seed: episode ``i`` starts from ``env.reset(jax.random.split(PRNGKey(seed), N)[i])``.
+      action_repeat: the policy acts every ``action_repeat`` steps and its action is held.
+      num_steps: T, default ``env.episode_length``.
+
+    Returns:
+      dict of NumPy arrays in the :mod:`ganmpc_jax.demos` layout.
+    """
+    T = env.episode_length if num_steps is None else num_steps
+
+    def episode(key):
+        state = env.reset(key)
+
+        def step(carry, t):
+            state, held = carry
+            action = jnp.where(t % action_repeat == 0, policy(state.obs), held)
+            nxt = env.step(state, action)
+            out = (state.obs, action, nxt.reward, state.pipeline_state.qpos, state.pipeline_state.qvel)
+            return (nxt, action), out
+
+        (last, _), (obs, act, rew, qpos, qvel) = jax.lax.scan(
+            step, (state, jnp.zeros(env.action_size)), jnp.arange(T))
+        cat = lambda xs, x: jnp.concatenate([xs, x[None]], axis=0)
+        return dict(obs=cat(obs, last.obs), actions=act, rewards=rew,
+                    qpos=cat(qpos, last.pipeline_state.qpos), qvel=cat(qvel, last.pipeline_state.qvel))
+
+    keys = jax.random.split(jax.random.PRNGKey(seed), num_episodes)
+    out = jax.jit(jax.vmap(episode))(keys)
+    return {k: np.asarray(v, np.float32) for k, v in out.items()}

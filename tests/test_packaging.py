@@ -1,0 +1,30 @@
+"""The installed package exposes `ganmpc_jax.envs` and never a generic top-level `envs` module."""
+
+import importlib.util
+import os
+import pathlib
+
+import pytest
+
+
+def test_envs_is_a_subpackage_not_a_top_level_module():
+    import ganmpc_jax.envs
+
+    assert ganmpc_jax.envs.__name__ == "ganmpc_jax.envs"
+    spec = importlib.util.find_spec("envs")
+    if spec is not None:
+        # From the repo root the source folder itself is importable; an installed copy must not be.
+        origin = pathlib.Path(spec.origin or "").resolve()
+        repo_envs = pathlib.Path(__file__).resolve().parent.parent / "envs"
+        assert origin.parent == repo_envs, f"a top-level `envs` module is installed at {origin}"
+
+
+@pytest.mark.skipif(not os.environ.get("GANMPC_WHEEL_CHECK"), reason="only from an installed wheel")
+def test_wheel_ships_package_data():
+    import ganmpc_jax
+
+    root = pathlib.Path(ganmpc_jax.__file__).parent
+    assert "site-packages" in str(root), f"testing a source tree at {root}, not the wheel"
+    assert (root / "py.typed").is_file()
+    assert list((root / "configs").glob("*.json")), "the paper's configs are missing from the wheel"
+    assert importlib.util.find_spec("envs") is None
