@@ -1,0 +1,199 @@
+"""Run settings: static shapes and loop lengths (:class:`TrainConfig`) apart from traced values
+(:class:`HParams`), the paper's per-task defaults (``configs/*.json``) and presets.
+
+``TrainConfig`` is hashable and static under ``jit``: changing it recompiles. ``HParams`` is a pytree
+of scalars passed as a traced argument, so ``jax.vmap(train, in_axes=(0, None, 0, None))`` sweeps
+learning rates or loss weights in one compile.
+
+Values the paper's hyperparameter table (Table A.4) gives are marked "paper"; every other default
+is our choice, explained beside it and in BENCHMARKS.md.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.resources
+import json
+import math
+from typing import Any, Mapping
+
+import jax
+import jax.numpy as jnp
+from flax import struct
+
+ALGOS = ("gan-mpc", "l2-mpc-sa", "l2-mpc-s", "bc")
+TASKS = ("cartpole", "pendulum", "cheetah")
+
+
+@dataclasses.dataclass(frozen=True)
+class TrainConfig:
+    """Static settings of one run (shapes, loop lengths, widths).
+
+    Attributes:
+      task: ``cartpole`` | ``pendulum`` | ``cheetah``.
+      algo: ``gan-mpc`` | ``l2-mpc-sa`` | ``l2-mpc-s`` | ``bc``.
+      num_demos: demonstrations used (paper: 50).
+      traj_len: steps kept of each demonstration and of each imitator rollout (paper: 500).
+      n_pre: dynamics pre-training epochs on demonstrator transitions (paper: 2).
+      k_rollouts: imitator rollouts in the real env per iteration (paper: K = 1).
+      n_dyn: dynamics fine-tuning epochs per iteration (paper: 2, cheetah 5).
+      n_mpc: training iterations (paper: 10, cheetah 20).
+      horizon: MPC planning horizon H (paper: 10).
+      gen_len: generator rollout length P (paper: 10).
+      batch_size: discriminator batch B, B/2 real + B/2 generated (paper: 128); also the
+        minibatch of the supervised fits.
+      dyn_hidden / cost_hidden: MLP widths (paper: 4 x 200 and 4 x 128, ReLU).
+      policy_hidden / next_state_hidden: BC policy and N_Psi widths (ours).
+      disc_hidden: LSTM width of the discriminator (ours).
+      activation: hidden activation of the dynamics and cost MLPs (paper: relu).
+      ilqr_iterations: iLQR budget per solve (ours: 10; the authors allow up to 100).
+      bc_epochs / ns_epochs: epochs of the BC and N_Psi fits (ours).
+      disc_steps / gen_steps: discriminator / generator Adam steps per iteration (Algorithm 1: 1 each).
+      eval_episodes / eval_len: final evaluation (paper: 50 rollouts of 1000 steps).
+      state_mask: ``None`` or ``"partial"`` (cheetah: positions and rootx velocity only).
+    """
+
+    task: str = "pendulum"
+    algo: str = "gan-mpc"
+    num_demos: int = 50
+    traj_len: int = 500
+    n_pre: int = 2
+    k_rollouts: int = 1
+    n_dyn: int = 2
+    n_mpc: int = 10
+    horizon: int = 10
+    gen_len: int = 10
+    batch_size: int = 128
+    dyn_hidden: tuple[int, ...] = (200, 200, 200, 200)
+    cost_hidden: tuple[int, ...] = (128, 128, 128, 128)
+    policy_hidden: tuple[int, ...] = (256, 256)
+    next_state_hidden: tuple[int, ...] = (200, 200)
+    disc_hidden: int = 64
+    activation: str = "relu"
+    ilqr_iterations: int = 10
+    bc_epochs: int = 20
+    ns_epochs: int = 20
+    disc_steps: int = 1
+    gen_steps: int = 1
+    eval_episodes: int = 50
+    eval_len: int = 1000
+    state_mask: str | None = None
+
+    def __post_init__(self):
+        if self.task not in TASKS:
+            raise ValueError(f"task must be one of {list(TASKS)}, got {self.task!r}")
+        if self.algo not in ALGOS:
+            raise ValueError(f"algo must be one of {list(ALGOS)}, got {self.algo!r}")
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if f.name in ("task", "algo", "activation", "state_mask"):
+                continue
+            vals = v if isinstance(v, tuple) else (v,)
+            zero_ok = f.name in ("n_pre", "n_dyn", "n_mpc", "bc_epochs", "ns_epochs", "disc_steps", "gen_steps")
+            if not vals or any(not isinstance(x, int) or isinstance(x, bool) or x < (0 if zero_ok else 1) for x in vals):
+                raise ValueError(f"{f.name} must be {'a non-negative' if zero_ok else 'a positive'} integer"
+                                 f"{' tuple' if isinstance(v, tuple) else ''}, got {v!r}")
+        if self.batch_size % 2:
+            raise ValueError(f"batch_size must be even (B/2 real + B/2 generated), got {self.batch_size}")
+        if self.gen_len > self.traj_len:
+            raise ValueError(f"gen_len ({self.gen_len}) must not exceed traj_len ({self.traj_len})")
+        if self.activation not in ("relu", "swish", "tanh"):
+            raise ValueError(f"activation must be relu, swish or tanh, got {self.activation!r}")
+        if self.state_mask not in (None, "partial"):
+            raise ValueError(f"state_mask must be None or 'partial', got {self.state_mask!r}")
+        if self.state_mask == "partial" and self.task != "cheetah":
+            raise ValueError("state_mask='partial' is the paper's cheetah setting; use it with task=cheetah")
+
+    def to_dict(self) -> dict:
+        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(self).items()}
+
+
+@struct.dataclass
+class HParams:
+    """Traced hyperparameters (each a float scalar; batch them with a leading axis to sweep).
+
+    Attributes:
+      lr: learning rate of the cost (generator) and discriminator (paper: 1e-5).
+      lr_dyn / lr_bc / lr_ns: learning rates of the dynamics, BC and N_Psi fits (ours: 1e-3; with
+        the paper's 1e-5 two pre-training epochs leave the dynamics model untrained).
+      clip: global gradient-norm clipping of every Adam (ours: 1.0).
+      r1: R1 penalty weight on real samples (ours: 1.0).
+      polyak: share of the previous generator parameters kept after each update (the authors' 0.9).
+      gamma: terminal cost weight (paper: 1).
+      action_weight: weight of the engineered action penalty (ours: 0.01).
+    """
+
+    lr: jax.Array | float = 1e-5
+    lr_dyn: jax.Array | float = 1e-3
+    lr_bc: jax.Array | float = 1e-3
+    lr_ns: jax.Array | float = 1e-3
+    clip: jax.Array | float = 1.0
+    r1: jax.Array | float = 1.0
+    polyak: jax.Array | float = 0.9
+    gamma: jax.Array | float = 1.0
+    action_weight: jax.Array | float = 0.01
+
+    def validate(self) -> "HParams":
+        """Checks concrete values: finite, learning rates > 0, polyak in [0, 1). Returns self."""
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, jax.core.Tracer):
+                continue
+            arr = jnp.asarray(v)
+            if not bool(jnp.all(jnp.isfinite(arr))):
+                raise ValueError(f"hyperparameter {f.name} must be finite, got {v!r}")
+            if f.name.startswith("lr") and not bool(jnp.all(arr > 0)):
+                raise ValueError(f"hyperparameter {f.name} must be > 0, got {v!r}")
+            if f.name == "polyak" and not bool(jnp.all((arr >= 0) & (arr < 1))):
+                raise ValueError(f"hyperparameter polyak must be in [0, 1), got {v!r}")
+            if f.name in ("clip", "r1", "gamma", "action_weight") and not bool(jnp.all(arr >= 0)):
+                raise ValueError(f"hyperparameter {f.name} must be >= 0, got {v!r}")
+        return self
+
+    def to_dict(self) -> dict:
+        return {f.name: float(getattr(self, f.name)) for f in dataclasses.fields(self)}
+
+
+STATIC_KEYS = tuple(f.name for f in dataclasses.fields(TrainConfig))
+HPARAM_KEYS = tuple(f.name for f in dataclasses.fields(HParams))
+
+# A complete run (every stage) at tiny sizes: for tests and first-time users, minutes on a laptop CPU.
+PRESETS: dict[str, dict[str, Any]] = {
+    "paper": {},
+    "smoke": dict(num_demos=4, traj_len=40, n_pre=1, n_dyn=1, n_mpc=2, horizon=5, gen_len=5,
+                  batch_size=8, dyn_hidden=(32, 32), cost_hidden=(32, 32), policy_hidden=(32, 32),
+                  next_state_hidden=(32, 32), disc_hidden=16, ilqr_iterations=3, bc_epochs=2,
+                  ns_epochs=2, eval_episodes=4, eval_len=50),
+}
+
+
+def paper_settings(task: str) -> dict[str, Any]:
+    """The paper's settings of ``task`` as read from the installed ``ganmpc_jax.configs``."""
+    if task not in TASKS:
+        raise ValueError(f"task must be one of {list(TASKS)}, got {task!r}")
+    text = importlib.resources.files("ganmpc_jax.configs").joinpath(f"{task}.json").read_text()
+    return json.loads(text)["settings"]
+
+
+def resolve(task: str, algo: str = "gan-mpc", preset: str = "paper",
+            overrides: Mapping[str, Any] | None = None) -> tuple[TrainConfig, HParams]:
+    """Paper defaults of ``task``, then ``preset``, then ``overrides`` (static or traced keys).
+
+    Raises:
+      ValueError: for an unknown preset or key, or a value out of range, naming it.
+    """
+    if preset not in PRESETS:
+        raise ValueError(f"preset must be one of {list(PRESETS)}, got {preset!r}")
+    merged: dict[str, Any] = dict(paper_settings(task))
+    merged.update(PRESETS[preset])
+    merged.update(overrides or {})
+    unknown = set(merged) - set(STATIC_KEYS) - set(HPARAM_KEYS) - {"task", "algo"}
+    if unknown:
+        raise ValueError(f"unknown setting(s) {sorted(unknown)}; allowed: {sorted(STATIC_KEYS + HPARAM_KEYS)}")
+    static = {k: (tuple(v) if isinstance(v, list) else v) for k, v in merged.items() if k in STATIC_KEYS}
+    static.update(task=task, algo=algo)
+    hp = {k: float(v) for k, v in merged.items() if k in HPARAM_KEYS}
+    for k, v in hp.items():
+        if not math.isfinite(v):
+            raise ValueError(f"hyperparameter {k} must be finite, got {v!r}")
+    return TrainConfig(**static), HParams(**hp).validate()
