@@ -1,0 +1,68 @@
+"""Orbax checkpoints of a run's state pytree, one numbered step per training iteration.
+
+A run folder holds ``checkpoints/<iteration>/`` (orbax) and nothing here ever deletes a checkpoint
+that is not older than the ``max_to_keep`` newest. Restoring needs an abstract target of the same
+structure (``jax.ShapeDtypeStruct`` leaves), so a corrupt or mismatched checkpoint gives a clear
+error rather than a wrong state.
+"""
+
+from __future__ import annotations
+
+import pathlib
+from typing import Any
+
+import jax
+import orbax.checkpoint as ocp
+
+
+class CheckpointError(ValueError):
+    """A checkpoint folder is missing, empty or does not match the expected state."""
+
+
+def _manager(directory: str | pathlib.Path, max_to_keep: int | None = 3, create: bool = True):
+    directory = pathlib.Path(directory).absolute()
+    opts = ocp.CheckpointManagerOptions(max_to_keep=max_to_keep, create=create)
+    return ocp.CheckpointManager(directory, options=opts)
+
+
+def save(directory: str | pathlib.Path, step: int, state: Any, *, max_to_keep: int | None = 3) -> None:
+    """Saves ``state`` as checkpoint ``step`` in ``directory`` (blocking until written)."""
+    with _manager(directory, max_to_keep) as mngr:
+        mngr.save(int(step), args=ocp.args.StandardSave(state), force=True)
+        mngr.wait_until_finished()
+
+
+def latest_step(directory: str | pathlib.Path) -> int | None:
+    """The newest checkpoint step in ``directory``, or ``None`` when it holds none."""
+    directory = pathlib.Path(directory)
+    if not directory.is_dir():
+        return None
+    with _manager(directory, create=False) as mngr:
+        return mngr.latest_step()
+
+
+def restore(directory: str | pathlib.Path, like: Any, step: int | None = None) -> tuple[int, Any]:
+    """Restores checkpoint ``step`` (default: the newest) with the structure of ``like``.
+
+    Args:
+      directory: the checkpoints folder.
+      like: a state pytree (arrays or ShapeDtypeStructs) of the expected structure.
+      step: which checkpoint; default the newest.
+
+    Returns:
+      ``(step, state)``.
+
+    Raises:
+      CheckpointError: no checkpoint there, or it does not match ``like``.
+    """
+    directory = pathlib.Path(directory)
+    step = latest_step(directory) if step is None else step
+    if step is None:
+        raise CheckpointError(f"no checkpoint found in {directory}")
+    abstract = jax.tree.map(ocp.utils.to_shape_dtype_struct, like)
+    try:
+        with _manager(directory, create=False) as mngr:
+            state = mngr.restore(int(step), args=ocp.args.StandardRestore(abstract))
+    except Exception as e:  # orbax raises several types for unreadable or mismatched trees
+        raise CheckpointError(f"cannot restore checkpoint {step} from {directory}: {type(e).__name__}: {e}") from None
+    return int(step), state

@@ -1,0 +1,371 @@
+"""``ganmpc-jax``: train imitators, evaluate runs, train demonstrators, record demonstrations.
+
+The only module that parses argv, prints, sets ``jax.config`` or writes files. Bad input gives one
+line on stderr and exit code 2; nothing already saved is overwritten without ``--resume``.
+
+Examples::
+
+    ganmpc-jax train --task pendulum --pole-mass 3
+    ganmpc-jax train --task cheetah --torso-mass 2 --broken-ankle front --algo l2-mpc-s
+    ganmpc-jax train --task pendulum --preset smoke --out /tmp/run
+    ganmpc-jax eval runs/pendulum_gan-mpc_pole_mass3_s0
+    ganmpc-jax expert --task pendulum --out experts/pendulum
+    ganmpc-jax demos --task pendulum --expert experts/pendulum --episodes 50
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import datetime
+import json
+import math
+import os
+import pathlib
+import sys
+import time
+
+PHYSICS_FLAGS = {  # flag -> (keyword, type, tasks)
+    "pole_mass": (float, ("cartpole", "pendulum")),
+    "cart_mass": (float, ("cartpole",)),
+    "cart_size": (float, ("cartpole",)),
+    "torso_mass": (float, ("cheetah",)),
+    "broken_ankle": (str, ("cheetah",)),
+}
+
+
+class CliError(Exception):
+    """A user error: printed as one line, exit code 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, no usage block
+        raise CliError(f"{self.prog}: {message} (see --help)")
+
+
+def _finite_positive(name):
+    def parse(text):
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"--{name.replace('_', '-')} must be a number, got {text!r}")
+        if not math.isfinite(v) or v <= 0:
+            raise argparse.ArgumentTypeError(f"--{name.replace('_', '-')} must be a finite number > 0, got {text!r}")
+        return v
+    return parse
+
+
+def _parser() -> argparse.ArgumentParser:
+    from ganmpc_jax.config import ALGOS, HPARAM_KEYS, PRESETS, STATIC_KEYS, TASKS, TrainConfig
+
+    p = _Parser(prog="ganmpc-jax", description="GAN-MPC in JAX (Burnwal et al., 2023).")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    t = sub.add_parser("train", help="train an imitator (GAN-MPC or a baseline), then evaluate it")
+    t.add_argument("--task", required=True, choices=TASKS)
+    t.add_argument("--algo", default="gan-mpc", choices=ALGOS)
+    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--out", type=pathlib.Path, help="run folder (default runs/<task>_<algo>_<physics>_s<seed>)")
+    t.add_argument("--preset", default="paper", choices=sorted(PRESETS),
+                   help="paper: the paper's settings (default); smoke: every stage at tiny sizes")
+    t.add_argument("--resume", action="store_true", help="continue the run in --out from its newest checkpoint")
+    t.add_argument("--demos", type=pathlib.Path, help="demonstration .npz (default: the shipped set of --task)")
+    t.add_argument("--no-eval", action="store_true", help="skip the final evaluation")
+    g = t.add_argument_group("imitator physics (multipliers of dm_control's defaults)")
+    for name, (typ, tasks) in PHYSICS_FLAGS.items():
+        flag = "--" + name.replace("_", "-")
+        if typ is str:
+            g.add_argument(flag, choices=["front", "back"], help=f"({', '.join(tasks)})")
+        else:
+            g.add_argument(flag, type=_finite_positive(name), help=f"({', '.join(tasks)})")
+    h = t.add_argument_group("overrides of the configuration (default: the paper's, see configs/)")
+    fields = {f.name: f for f in dataclasses.fields(TrainConfig)}
+    for key in STATIC_KEYS:
+        if key in ("task", "algo"):
+            continue
+        default = fields[key].default
+        if isinstance(default, tuple):
+            h.add_argument("--" + key.replace("_", "-"), type=lambda s: tuple(int(x) for x in s.split(",")),
+                           metavar="W1,W2,...")
+        elif key in ("activation", "state_mask"):
+            h.add_argument("--" + key.replace("_", "-"))
+        else:
+            h.add_argument("--" + key.replace("_", "-"), type=int)
+    for key in HPARAM_KEYS:
+        h.add_argument("--" + key.replace("_", "-"), type=float)
+
+    e = sub.add_parser("eval", help="re-evaluate a run folder's newest checkpoint")
+    e.add_argument("run_dir", type=pathlib.Path)
+    e.add_argument("--episodes", type=int, help="default: the run's eval_episodes (paper: 50)")
+    e.add_argument("--seed", type=int, default=1_000_000)
+
+    x = sub.add_parser("expert", help="train a demonstrator (brax SAC) with default physics")
+    x.add_argument("--task", required=True, choices=TASKS)
+    x.add_argument("--out", type=pathlib.Path, required=True)
+    x.add_argument("--seed", type=int, default=0)
+    x.add_argument("--num-timesteps", type=int, help="override the task's default budget")
+
+    d = sub.add_parser("demos", help="record demonstrations with a trained demonstrator")
+    d.add_argument("--task", required=True, choices=TASKS)
+    d.add_argument("--expert", type=pathlib.Path, required=True, help="folder written by `ganmpc-jax expert`")
+    d.add_argument("--episodes", type=int, default=50)
+    d.add_argument("--seed", type=int, default=12345)
+    d.add_argument("--out", type=pathlib.Path, help="default: the package's shipped file for --task")
+    return p
+
+
+class _Progress:
+    """A one-line progress bar with ETA on stderr."""
+
+    def __init__(self, total: int, label: str):
+        self.total, self.label, self.t0, self.done = max(total, 1), label, time.time(), 0
+
+    def update(self, done: int, note: str = ""):
+        self.done = done
+        el = time.time() - self.t0
+        eta = el / done * (self.total - done) if done else float("nan")
+        width = 24
+        fill = int(width * done / self.total)
+        bar = "#" * fill + "-" * (width - fill)
+        eta_s = "?" if math.isnan(eta) else f"{eta:5.0f}s"
+        end = "\n" if done >= self.total or not sys.stderr.isatty() else "\r"
+        sys.stderr.write(f"{self.label} [{bar}] {done}/{self.total} {el:6.1f}s elapsed, ETA {eta_s} {note}{end}")
+        sys.stderr.flush()
+
+
+def _versions() -> dict:
+    import importlib.metadata as md
+
+    out = {}
+    for pkg in ("jax", "jaxlib", "flax", "optax", "mujoco", "mujoco-mjx", "dm-control", "brax", "orbax-checkpoint"):
+        try:
+            out[pkg] = md.version(pkg)
+        except md.PackageNotFoundError:
+            pass
+    return out
+
+
+def _physics_from_args(args) -> dict:
+    from ganmpc_jax.config import TASKS
+
+    physics = {}
+    for name, (_, tasks) in PHYSICS_FLAGS.items():
+        v = getattr(args, name)
+        if v is None:
+            continue
+        if args.task not in tasks:
+            allowed = [n for n, (_, ts) in PHYSICS_FLAGS.items() if args.task in ts]
+            raise CliError(f"--{name.replace('_', '-')} does not apply to task {args.task}; "
+                           f"its physics flags are {['--' + a.replace('_', '-') for a in allowed]}")
+        physics[name] = v
+    assert args.task in TASKS
+    return physics
+
+
+def _default_out(task, algo, physics, seed) -> pathlib.Path:
+    tag = "_".join(f"{k}{v:g}" if isinstance(v, float) else f"{k}-{v}" for k, v in sorted(physics.items())) or "default"
+    return pathlib.Path("runs") / f"{task}_{algo}_{tag}_s{seed}"
+
+
+def _write_json(path: pathlib.Path, obj) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(obj, indent=1, sort_keys=True) + "\n")
+    os.replace(tmp, path)
+
+
+def _evaluate(models, policy, physics_params, seed, episodes, length, demo_return) -> dict:
+    import jax
+    import numpy as np
+
+    from ganmpc_jax.train import evaluate
+
+    t0 = time.time()
+    fn = jax.jit(lambda k, pol, ph: evaluate(k, models, pol, ph, episodes=episodes, length=length))
+    returns = np.asarray(fn(jax.random.PRNGKey(seed), policy, physics_params))
+    wall = time.time() - t0
+    mean, std = float(returns.mean()), float(returns.std())
+    return dict(mean=mean, std=std, episodes=int(episodes), length=int(length), returns=returns.tolist(),
+                demonstrator_return=float(demo_return), relative_reward=mean / float(demo_return),
+                relative_std=std / float(demo_return), seed=int(seed), wall_s=wall)
+
+
+def cmd_train(args) -> int:
+    import jax
+    import numpy as np
+
+    from ganmpc_jax import checkpoint, config as cfg_lib, demos as demos_lib, envs
+    from ganmpc_jax.agent import make_models
+    from ganmpc_jax.runs import abstract_state, read_config
+    from ganmpc_jax.train import demo_data, init_state, policy_of, train_step
+
+    physics = _physics_from_args(args)
+    overrides = {k: getattr(args, k) for k in cfg_lib.STATIC_KEYS + cfg_lib.HPARAM_KEYS
+                 if k not in ("task", "algo") and getattr(args, k, None) is not None}
+    try:
+        config, hparams = cfg_lib.resolve(args.task, args.algo, args.preset, overrides)
+        physics_params = envs.physics_params(args.task, **physics)  # validates the physics
+    except ValueError as e:
+        raise CliError(str(e)) from None
+    out = args.out or _default_out(args.task, args.algo, physics, args.seed)
+    demo_path = str(args.demos) if args.demos else None
+    resolved = dict(config=config.to_dict(), hparams=hparams.to_dict(), physics=physics, seed=args.seed,
+                    preset=args.preset, demos=demo_path, versions=_versions(),
+                    device=str(jax.devices()[0].device_kind))
+    if (out / "config.json").exists() and not args.resume:
+        raise CliError(f"{out} already holds a run; pass --resume to continue it or choose another --out")
+    if args.resume:
+        old = read_config(out)
+        keys = ("config", "hparams", "physics", "seed", "demos")
+        diff = [k for k in keys if old.get(k) != json.loads(json.dumps(resolved[k]))]
+        if diff:
+            raise CliError(f"--resume: the settings differ from {out}/config.json in {diff}")
+
+    demos = demos_lib.load(args.task, demo_path)
+    data = demo_data(demos, config)
+    models = make_models(config)
+    out.mkdir(parents=True, exist_ok=True)
+    if not args.resume:
+        _write_json(out / "config.json", resolved)
+    print(f"ganmpc-jax train: task={config.task} algo={config.algo} physics={physics or 'default'} "
+          f"seed={args.seed} -> {out}", file=sys.stderr)
+    print(f"demonstrations: {config.num_demos} x {config.traj_len} steps from "
+          f"{demo_path or demos_lib.default_path(args.task)} ({demos.metadata.get('algorithm', '?')}, "
+          f"mean return {float(data.demo_return):.1f})", file=sys.stderr)
+
+    step_fn = jax.jit(lambda s, h, p, d: train_step(s, models, h, p, d), donate_argnums=0)
+    ckpt_dir = out / "checkpoints"
+    t0 = time.time()
+    if args.resume and checkpoint.latest_step(ckpt_dir) is not None:
+        start, state = checkpoint.restore(ckpt_dir, abstract_state(models, hparams, data))
+        print(f"resumed from checkpoint {start}", file=sys.stderr)
+    else:
+        state = jax.jit(lambda k, h, d: init_state(k, models, h, d))(jax.random.PRNGKey(args.seed), hparams, data)
+        jax.block_until_ready(state)
+        start = 0
+        checkpoint.save(ckpt_dir, 0, state)
+        print(f"initialisation (pre-training, compile included): {time.time() - t0:.1f}s", file=sys.stderr)
+
+    from tensorboardX import SummaryWriter
+
+    writer = SummaryWriter(str(out))
+    bar = _Progress(config.n_mpc, "training")
+    bar.update(start)
+    with open(out / "metrics.jsonl", "a") as log:
+        for it in range(start, config.n_mpc):
+            t_it = time.time()
+            state, metrics = step_fn(state, hparams, physics_params, data)
+            metrics = {k: float(v) for k, v in jax.device_get(metrics).items()}
+            metrics.update(iteration=it + 1, wall_s=time.time() - t_it)
+            if not all(math.isfinite(v) for v in metrics.values()):
+                raise CliError(f"iteration {it + 1} produced non-finite metrics {metrics}; "
+                               f"checkpoint {it} in {ckpt_dir} is intact")
+            log.write(json.dumps(metrics) + "\n")
+            log.flush()
+            for k, v in metrics.items():
+                writer.add_scalar(k, v, it + 1)
+            checkpoint.save(ckpt_dir, it + 1, state)
+            note = " ".join(f"{k}={metrics[k]:.3g}" for k in ("rollout_return", "disc_loss", "gen_loss") if k in metrics)
+            bar.update(it + 1, note)
+    writer.close()
+    train_wall = time.time() - t0
+    if args.no_eval:
+        print(f"training done in {train_wall:.1f}s (evaluation skipped)", file=sys.stderr)
+        return 0
+    print(f"training done in {train_wall:.1f}s; evaluating {config.eval_episodes} episodes of "
+          f"{config.eval_len} steps", file=sys.stderr)
+    result = _evaluate(models, policy_of(state, hparams), physics_params, 1_000_000 + args.seed,
+                       config.eval_episodes, config.eval_len, data.demo_return)
+    result.update(train_wall_s=train_wall, checkpoint=config.n_mpc,
+                  date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"))
+    _write_json(out / "eval.json", result)
+    print(f"return {result['mean']:.1f} +- {result['std']:.1f} over {result['episodes']} episodes; "
+          f"relative reward {result['relative_reward']:.3f} +- {result['relative_std']:.3f} "
+          f"(demonstrator {result['demonstrator_return']:.1f}); total {time.time() - t0:.1f}s")
+    return 0
+
+
+def cmd_eval(args) -> int:
+    from ganmpc_jax.runs import load_state
+    from ganmpc_jax.train import policy_of
+
+    resolved, models, hparams, physics_params, data, step, state = load_state(args.run_dir)
+    episodes = args.episodes or models.config.eval_episodes
+    if episodes < 1:
+        raise CliError(f"--episodes must be >= 1, got {episodes}")
+    result = _evaluate(models, policy_of(state, hparams), physics_params, args.seed, episodes,
+                       models.config.eval_len, data.demo_return)
+    result.update(checkpoint=step, date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"))
+    _write_json(args.run_dir / "eval.json", result)
+    print(f"checkpoint {step}: return {result['mean']:.1f} +- {result['std']:.1f} over {episodes} episodes; "
+          f"relative reward {result['relative_reward']:.3f}")
+    return 0
+
+
+def cmd_expert(args) -> int:
+    from ganmpc_jax import experts
+
+    if (args.out / "expert.json").exists():
+        raise CliError(f"{args.out} already holds an expert; choose another --out")
+    if args.num_timesteps is not None and args.num_timesteps < 1:
+        raise CliError(f"--num-timesteps must be >= 1, got {args.num_timesteps}")
+    overrides = {"num_timesteps": args.num_timesteps} if args.num_timesteps else {}
+    t0 = time.time()
+
+    def progress(step, metrics):
+        ret = metrics.get("eval/episode_reward", float("nan"))
+        print(f"[{time.time() - t0:7.1f}s] env steps {step:>9,d}  eval return {ret:7.1f}", file=sys.stderr, flush=True)
+
+    expert, info = experts.train(args.task, seed=args.seed, progress_fn=progress, **overrides)
+    experts.save(args.out, expert)
+    print(f"expert saved to {args.out} ({info['env_steps']:,d} env steps, {info['wall_s']:.0f}s, "
+          f"last eval return {info['last_eval'].get('eval/episode_reward', float('nan')):.1f})")
+    return 0
+
+
+def cmd_demos(args) -> int:
+    import jax
+
+    from ganmpc_jax import demos as demos_lib, envs, experts
+
+    if args.episodes < 1:
+        raise CliError(f"--episodes must be >= 1, got {args.episodes}")
+    expert = experts.load(args.expert)
+    if expert.task != args.task:
+        raise CliError(f"{args.expert} is an expert for {expert.task}, not {args.task}")
+    env = envs.make(args.task)
+    t0 = time.time()
+    arrays = experts.record(env, expert.policy(), num_episodes=args.episodes, seed=args.seed,
+                            action_repeat=expert.config["action_repeat"])
+    meta = dict(task=args.task, physics={}, algorithm=expert.config["algo"], seed=args.seed,
+                expert_seed=expert.config["seed"], training_steps=expert.config["training_steps"],
+                action_repeat=expert.config["action_repeat"], versions=_versions(),
+                device=str(jax.devices()[0].device_kind),
+                note="every control step recorded; the policy acts every action_repeat steps and holds its action")
+    path = demos_lib.save(args.out or demos_lib.default_path(args.task), arrays, meta)
+    rets = arrays["rewards"].sum(axis=1)
+    print(f"{args.episodes} demonstrations -> {path}: return {rets.mean():.1f} +- {rets.std():.1f} "
+          f"(min {rets.min():.1f}) in {time.time() - t0:.0f}s")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    from ganmpc_jax.checkpoint import CheckpointError
+    from ganmpc_jax.demos import DemoError
+    from ganmpc_jax.runs import RunError
+
+    try:
+        args = _parser().parse_args(argv)
+        return {"train": cmd_train, "eval": cmd_eval, "expert": cmd_expert, "demos": cmd_demos}[args.command](args)
+    except CliError as e:
+        print(f"ganmpc-jax: error: {e}", file=sys.stderr)
+        return 2
+    except (DemoError, CheckpointError, RunError, FileNotFoundError) as e:
+        print(f"ganmpc-jax: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("ganmpc-jax: interrupted; the newest checkpoint is intact (continue with --resume)", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

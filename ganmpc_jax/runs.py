@@ -1,0 +1,111 @@
+"""Run folders: what a training run writes, and loading a trained policy back.
+
+A run folder holds::
+
+    config.json      the resolved settings: static config, hyperparameters, physics, seed, demos
+    metrics.jsonl    one JSON object per iteration
+    events.*         TensorBoard event files (the same metrics)
+    checkpoints/N/   orbax checkpoints of the whole TrainState after iteration N
+    eval.json        {mean, std, episodes, returns, demonstrator_return, relative_reward, ...}
+
+:func:`load_policy` turns a run folder into pure, jit-able functions that drive any loop,
+dm_control's own CPU environment included.
+"""
+
+from __future__ import annotations
+
+import json
+import pathlib
+from typing import Any, Callable, NamedTuple
+
+import jax
+import jax.numpy as jnp
+
+from ganmpc_jax import checkpoint, demos as demos_lib, envs
+from ganmpc_jax.agent import make_actor, make_models
+from ganmpc_jax.config import HParams, TrainConfig
+from ganmpc_jax.train import DemoData, TrainState, init_state, policy_of
+
+
+class RunError(ValueError):
+    """A run folder is missing, incomplete or inconsistent."""
+
+
+def read_config(run_dir: str | pathlib.Path) -> dict:
+    path = pathlib.Path(run_dir) / "config.json"
+    if not path.is_file():
+        raise RunError(f"not a run folder: {path} is missing")
+    try:
+        return json.loads(path.read_text())
+    except json.JSONDecodeError as e:
+        raise RunError(f"corrupt {path}: {e}") from None
+
+
+def settings_of(resolved: dict) -> tuple[TrainConfig, HParams, dict]:
+    """``(config, hparams, physics)`` from a resolved ``config.json`` dict."""
+    static = {k: (tuple(v) if isinstance(v, list) else v) for k, v in resolved["config"].items()}
+    return TrainConfig(**static), HParams(**resolved["hparams"]), dict(resolved["physics"])
+
+
+def abstract_state(models, hparams: HParams, data: DemoData) -> TrainState:
+    """The state's structure (``ShapeDtypeStruct`` leaves) without running pre-training."""
+    return jax.eval_shape(lambda k: init_state(k, models, hparams, data), jax.random.PRNGKey(0))
+
+
+def load_state(run_dir: str | pathlib.Path, step: int | None = None):
+    """Restores a run's newest (or ``step``) checkpoint.
+
+    Returns:
+      ``(resolved_config_dict, models, hparams, physics_params, data, step, state)``.
+    """
+    run_dir = pathlib.Path(run_dir)
+    resolved = read_config(run_dir)
+    config, hparams, physics = settings_of(resolved)
+    models = make_models(config)
+    from ganmpc_jax.train import demo_data
+
+    data = demo_data(demos_lib.load(config.task, resolved.get("demos")), config)
+    like = abstract_state(models, hparams, data)
+    step, state = checkpoint.restore(run_dir / "checkpoints", like, step)
+    return resolved, models, hparams, envs.physics_params(config.task, **physics), data, step, state
+
+
+class PolicyFns(NamedTuple):
+    """A trained policy as pure functions.
+
+    Attributes:
+      init: ``init(obs (n,)) -> carry``.
+      act: ``act(carry, obs (n,)) -> (carry, action (m,))``, jit-able; actions in [-1, 1].
+      config: the run's :class:`TrainConfig`.
+    """
+
+    init: Callable[[jax.Array], Any]
+    act: Callable[[Any, jax.Array], tuple[Any, jax.Array]]
+    config: TrainConfig
+
+
+def load_policy(run_dir: str | pathlib.Path, step: int | None = None) -> PolicyFns:
+    """The trained MPC (or BC) policy of a run folder as pure functions.
+
+    Example::
+
+        policy = ganmpc_jax.load_policy("runs/pendulum")
+        act = jax.jit(policy.act)
+        carry = policy.init(obs)
+        carry, action = act(carry, obs)
+
+    The carry counts the steps taken; the planner itself warm-starts from the BC policy at every
+    step, so nothing else needs carrying.
+    """
+    resolved, models, hparams, _, _, _, state = load_state(run_dir, step)
+    policy = policy_of(state, hparams)
+    actor = make_actor(models)
+
+    def init(obs):
+        del obs
+        return jnp.int32(0)
+
+    def act(carry, obs):
+        return carry + 1, actor(policy, jnp.asarray(obs, jnp.float32))
+
+    return PolicyFns(init, act, models.config)

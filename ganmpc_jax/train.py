@@ -1,0 +1,314 @@
+"""GAN-MPC training (the paper's Algorithm 1) as pure functions of one state pytree.
+
+Notation: ``n`` observation size, ``m`` action size, ``H`` the MPC horizon, ``P`` the generator
+rollout length, ``B`` the discriminator batch, ``N`` demonstrations of ``L = traj_len`` steps,
+``R = n_mpc * k_rollouts`` imitator rollouts kept in the replay set.
+
+The pieces, each pure and jit-able:
+
+* :func:`init_state` -- Algorithm 1's initialisation: Glorot-uniform networks, the dynamics model
+  pre-trained on demonstrator transitions (``n_pre`` epochs), the BC policy and the demonstrator's
+  next-state predictor ``N_Psi`` fitted.
+* :func:`train_step` -- one iteration: K imitator rollouts in the real MJX env of the imitator's
+  physics with the MPC policy, dynamics fine-tuning on the replay set, B/2 generator rollouts of
+  length P in the learned model from the first states of B/2 demonstrator windows, a
+  discriminator update (logistic + R1), a generator update through the iLQR solutions (implicit
+  gradients), then Polyak mixing. One ``jax.jit`` covers it all.
+* :func:`train` -- ``init_state`` then ``lax.scan`` of ``train_step``: a whole run, which can be
+  ``jax.vmap``-ped over keys, :class:`~ganmpc_jax.config.HParams` and physics.
+
+The baselines share everything but the generator's loss: ``l2-mpc-s`` / ``l2-mpc-sa`` replace the
+discriminator by the squared distance of the generated states (and actions) to the demonstrator's
+window; ``bc`` stops after initialisation and acts with the BC policy.
+
+Choices the paper leaves open are written where they are made and collected in BENCHMARKS.md.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import optax
+from flax import struct
+
+from ganmpc_jax import losses
+from ganmpc_jax.agent import Models, Policy, env_rollouts, make_generator
+from ganmpc_jax.config import HParams, TrainConfig
+from ganmpc_jax.normalize import NormStats, fit_stats, fit_transition_stats
+
+
+# ----------------------------------------------------------------------------------- data
+
+
+@struct.dataclass
+class DemoData:
+    """Demonstrations as device arrays (a traced argument of :func:`train`).
+
+    Attributes:
+      obs: ``(N, L+1, n)``; ``actions``: ``(N, L, m)``.
+      demo_return: ``()`` the demonstrator's mean return over the evaluation length, the
+        denominator of the relative reward.
+    """
+
+    obs: jax.Array
+    actions: jax.Array
+    demo_return: jax.Array
+
+
+def demo_data(demos, config: TrainConfig) -> DemoData:
+    """Cuts a :class:`ganmpc_jax.demos.Demos` to ``config.num_demos`` x ``config.traj_len``.
+
+    The denominator of the relative reward is the mean return over the first ``eval_len`` steps
+    of all the loaded demonstrations (Table A.3 reports returns over 1000 steps).
+    """
+    if demos.num_demos < config.num_demos:
+        raise ValueError(f"num_demos={config.num_demos} but the demonstration file holds {demos.num_demos}")
+    if demos.num_steps < config.traj_len:
+        raise ValueError(f"traj_len={config.traj_len} but the demonstrations have {demos.num_steps} steps")
+    cut = demos.take(config.num_demos, config.traj_len)
+    ret = demos.rewards[:, : config.eval_len].sum(axis=1).mean()
+    return DemoData(jnp.asarray(cut.obs), jnp.asarray(cut.actions), jnp.asarray(ret, jnp.float32))
+
+
+# ----------------------------------------------------------------------------- the state
+
+
+@struct.dataclass
+class TrainState:
+    """Everything a run carries from one iteration to the next.
+
+    The replay set is a fixed-capacity buffer of ``R`` rollouts (``count`` of them filled), so
+    the state keeps one shape through the run.
+    """
+
+    key: jax.Array
+    iteration: jax.Array
+    dyn: Any
+    dyn_opt: Any
+    cost: Any
+    cost_opt: Any
+    disc: Any
+    disc_opt: Any
+    bc: Any
+    ns: Any
+    obs_stats: NormStats
+    buffer_obs: jax.Array
+    buffer_actions: jax.Array
+    buffer_count: jax.Array
+
+
+def policy_of(state: TrainState, hparams: HParams) -> Policy:
+    return Policy(state.dyn, state.cost, state.bc, state.ns, state.obs_stats,
+                  jnp.asarray(hparams.gamma, jnp.float32), jnp.asarray(hparams.action_weight, jnp.float32))
+
+
+# ------------------------------------------------------------------------- supervised fits
+
+
+def _fit(loss_fn, params, opt, opt_state, sample, key, num_steps):
+    """``num_steps`` Adam steps of ``loss_fn(params, batch)`` on ``sample(key) -> batch``.
+
+    ``num_steps`` may be traced (then a ``fori_loop`` with a dynamic bound: forward only).
+    """
+
+    def body(_, carry):
+        params, opt_state, key, _ = carry
+        key, sub = jax.random.split(key)
+        (loss, _), grads = jax.value_and_grad(loss_fn, has_aux=True)(params, sample(sub))
+        updates, opt_state = opt.update(grads, opt_state, params)
+        return optax.apply_updates(params, updates), opt_state, key, loss
+
+    params, opt_state, _, loss = jax.lax.fori_loop(0, num_steps, body, (params, opt_state, key, jnp.float32(0)))
+    return params, opt_state, loss
+
+
+def _transitions(obs, actions, idx_flat, L):
+    """Transitions number ``idx_flat`` of rollouts ``obs (R, L+1, n)``, ``actions (R, L, m)``."""
+    r, t = idx_flat // L, idx_flat % L
+    return losses.Transitions(obs[r, t], actions[r, t], obs[r, t + 1])
+
+
+def _steps_per_epoch(num_samples, batch):
+    return (num_samples + batch - 1) // batch
+
+
+# ------------------------------------------------------------------------------- init
+
+
+def init_state(key: jax.Array, models: Models, hparams: HParams, data: DemoData) -> TrainState:
+    """Algorithm 1's initialisation (pre-training included); pure and jit-able."""
+    cfg = models.config
+    B = cfg.batch_size
+    N, L = data.actions.shape[:2]
+    n, m = models.env.observation_size, models.env.action_size
+    keys = jax.random.split(key, 9)
+
+    # Normalisation statistics come from the demonstrator's data (the only data at the start).
+    obs_flat = data.obs[:, :-1].reshape(-1, n)
+    next_flat = data.obs[:, 1:].reshape(-1, n)
+    obs_stats = fit_stats(data.obs.reshape(-1, n))
+    trans_stats = fit_transition_stats(obs_flat, next_flat)
+    demo_count = N * L
+
+    sample_demo = lambda k: jax.random.randint(k, (B,), 0, demo_count)  # noqa: E731
+
+    dyn = models.dynamics.init(keys[0], trans_stats)
+    dyn_optim = losses.make_optimizer(hparams.lr_dyn, hparams.clip)
+    dyn_opt = dyn_optim.init(dyn)
+    dyn, dyn_opt, _ = _fit(
+        lambda p, b: losses.dynamics_loss(p, b, models.dynamics), dyn, dyn_optim, dyn_opt,
+        lambda k: _transitions(data.obs, data.actions, sample_demo(k), L), keys[1],
+        cfg.n_pre * _steps_per_epoch(demo_count, B))
+
+    bc = models.policy.init(keys[2], obs_stats)
+    bc_optim = losses.make_optimizer(hparams.lr_bc, hparams.clip)
+    bc, _, _ = _fit(
+        lambda p, b: losses.bc_loss(p, b, models.policy), bc, bc_optim, bc_optim.init(bc),
+        lambda k: (lambda i: losses.StateActions(obs_flat[i], data.actions.reshape(-1, m)[i]))(sample_demo(k)),
+        keys[3], cfg.bc_epochs * _steps_per_epoch(demo_count, B))
+
+    ns = models.next_state.init(keys[4], trans_stats)
+    ns_optim = losses.make_optimizer(hparams.lr_ns, hparams.clip)
+    ns, _, _ = _fit(
+        lambda p, b: losses.next_state_loss(p, b, models.next_state), ns, ns_optim, ns_optim.init(ns),
+        lambda k: (lambda i: losses.StatePairs(obs_flat[i], next_flat[i]))(sample_demo(k)),
+        keys[5], cfg.ns_epochs * _steps_per_epoch(demo_count, B))
+
+    cost = models.cost.init(keys[6])
+    disc = models.discriminator.init(keys[7], obs_stats, jnp.asarray(models.mask))
+    gan_optim = losses.make_optimizer(hparams.lr, hparams.clip)
+    R = cfg.n_mpc * cfg.k_rollouts
+    return TrainState(
+        key=keys[8], iteration=jnp.int32(0), dyn=dyn, dyn_opt=dyn_opt,
+        cost=cost, cost_opt=gan_optim.init(cost), disc=disc, disc_opt=gan_optim.init(disc),
+        bc=bc, ns=ns, obs_stats=obs_stats,
+        buffer_obs=jnp.zeros((R, cfg.traj_len + 1, n), jnp.float32),
+        buffer_actions=jnp.zeros((R, cfg.traj_len, m), jnp.float32),
+        buffer_count=jnp.int32(0))
+
+
+# ------------------------------------------------------------------------ one iteration
+
+
+def _demo_windows(key, data: DemoData, num: int, P: int):
+    """``num`` random windows of ``P`` states (and ``P-1`` actions) from the demonstrations."""
+    N, L = data.actions.shape[:2]
+    k1, k2 = jax.random.split(key)
+    i = jax.random.randint(k1, (num,), 0, N)
+    t = jax.random.randint(k2, (num,), 0, L - P + 2)
+    take_obs = jax.vmap(lambda i, t: jax.lax.dynamic_slice_in_dim(data.obs[i], t, P))
+    take_act = jax.vmap(lambda i, t: jax.lax.dynamic_slice_in_dim(data.actions[i], t, P - 1))
+    return take_obs(i, t), take_act(i, t)
+
+
+def train_step(state: TrainState, models: Models, hparams: HParams, physics, data: DemoData):
+    """One iteration of Algorithm 1. Returns ``(state, metrics)`` (metrics: dict of scalars)."""
+    cfg = models.config
+    B, P, L, K = cfg.batch_size, cfg.gen_len, cfg.traj_len, cfg.k_rollouts
+    key, k_roll, k_dyn, k_win, k_disc = jax.random.split(state.key, 5)
+    metrics: dict[str, jax.Array] = {}
+    if cfg.algo == "bc":  # behaviour cloning has no training loop: its policy is fixed at init
+        return state.replace(key=key, iteration=state.iteration + 1), metrics
+
+    # 1. Imitator rollouts in the real env (imitator physics), appended to the replay set.
+    obs, actions, rewards = env_rollouts(models, policy_of(state, hparams), physics, k_roll, K, L)
+    at = state.buffer_count
+    buffer_obs = jax.lax.dynamic_update_slice_in_dim(state.buffer_obs, obs, at, axis=0)
+    buffer_actions = jax.lax.dynamic_update_slice_in_dim(state.buffer_actions, actions, at, axis=0)
+    count = at + K
+    metrics["rollout_return"] = rewards.sum(axis=1).mean()
+
+    # 2. Dynamics fine-tuning: n_dyn epochs over the filled part of the replay set.
+    filled = count * L
+    dyn_optim = losses.make_optimizer(hparams.lr_dyn, hparams.clip)
+    dyn, dyn_opt, dyn_loss = _fit(
+        lambda p, b: losses.dynamics_loss(p, b, models.dynamics), state.dyn, dyn_optim, state.dyn_opt,
+        lambda k: _transitions(buffer_obs, buffer_actions, jax.random.randint(k, (B,), 0, filled), L),
+        k_dyn, cfg.n_dyn * _steps_per_epoch(filled, B))
+    metrics["dyn_loss"] = dyn_loss
+    state = state.replace(dyn=dyn, dyn_opt=dyn_opt, buffer_obs=buffer_obs,
+                          buffer_actions=buffer_actions, buffer_count=count)
+
+    # 3. Generator rollouts from the first states of B/2 demonstrator windows.
+    real_states, real_actions = _demo_windows(k_win, data, B // 2, P)
+    generate = jax.vmap(make_generator(models), in_axes=(None, 0))
+    policy = policy_of(state, hparams)
+    gan_optim = losses.make_optimizer(hparams.lr, hparams.clip)
+
+    def generated(cost_params):
+        return generate(policy._replace(cost=cost_params), real_states[:, 0])
+
+    if cfg.algo == "gan-mpc":
+        fake_states, _ = generated(state.cost)
+        fake_states = jax.lax.stop_gradient(fake_states)
+
+        # 4. Discriminator update (logistic loss + R1 on the demonstrator's windows).
+        batch = losses.DiscriminatorBatch(real_states, fake_states)
+
+        def disc_body(_, carry):
+            disc, disc_opt = carry
+            grads, m = jax.grad(losses.discriminator_loss, has_aux=True)(disc, batch, models.discriminator, hparams.r1)
+            updates, disc_opt = gan_optim.update(grads, disc_opt, disc)
+            return optax.apply_updates(disc, updates), disc_opt
+
+        disc, disc_opt = jax.lax.fori_loop(0, cfg.disc_steps, disc_body, (state.disc, state.disc_opt))
+        _, dm = losses.discriminator_loss(disc, batch, models.discriminator, hparams.r1)
+        metrics.update(dm)
+        state = state.replace(disc=disc, disc_opt=disc_opt)
+
+        def gen_loss(cost_params):
+            fake, _ = generated(cost_params)
+            return losses.generator_loss(state.disc, fake, models.discriminator)
+    elif cfg.algo in ("l2-mpc-s", "l2-mpc-sa"):
+        def gen_loss(cost_params):
+            fake, fake_actions = generated(cost_params)
+            mask = jnp.asarray(models.mask)
+            if cfg.algo == "l2-mpc-s":
+                return losses.l2_mpc_s_loss(fake, real_states, stats=state.obs_stats, mask=mask)
+            return losses.l2_mpc_sa_loss(losses.Trajectories(fake, fake_actions),
+                                         losses.Trajectories(real_states, real_actions),
+                                         stats=state.obs_stats, mask=mask)
+    else:
+        raise ValueError(f"unknown algo {cfg.algo!r}")
+
+    # 5. Generator update through the MPC solutions, then Polyak mixing with the old parameters.
+    def gen_body(_, carry):
+        cost, cost_opt, _ = carry
+        (loss, _), grads = jax.value_and_grad(gen_loss, has_aux=True)(cost)
+        updates, cost_opt = gan_optim.update(grads, cost_opt, cost)
+        return optax.apply_updates(cost, updates), cost_opt, loss
+
+    new_cost, cost_opt, g_loss = jax.lax.fori_loop(0, cfg.gen_steps, gen_body,
+                                                   (state.cost, state.cost_opt, jnp.float32(0)))
+    cost = losses.polyak(state.cost, new_cost, hparams.polyak)
+    metrics["gen_loss"] = g_loss
+    metrics["cost_alpha"] = jax.nn.sigmoid(cost.alpha_logit)
+    return state.replace(key=key, iteration=state.iteration + 1, cost=cost, cost_opt=cost_opt), metrics
+
+
+def train(key: jax.Array, models: Models, hparams: HParams, physics, data: DemoData):
+    """A whole run: :func:`init_state`, then ``n_mpc`` :func:`train_step` in a ``lax.scan``.
+
+    ``models`` is static (close over it or mark it static under ``jit``); ``key``, ``hparams``,
+    ``physics`` and ``data`` may be traced and batched, e.g. over seeds::
+
+        run = jax.jit(jax.vmap(lambda k: train(k, models, hparams, physics, data)))
+
+    Returns:
+      ``(state, metrics)`` with each metric stacked over iterations, ``(n_mpc,)``.
+    """
+    state = init_state(key, models, hparams, data)
+    step = lambda s, _: train_step(s, models, hparams, physics, data)  # noqa: E731
+    return jax.lax.scan(step, state, None, length=models.config.n_mpc)
+
+
+def evaluate(key: jax.Array, models: Models, policy: Policy, physics, *, episodes: int, length: int):
+    """The paper's evaluation: ``episodes`` rollouts of ``length`` steps in the real env.
+
+    Returns:
+      ``(episodes,)`` undiscounted returns.
+    """
+    _, _, rewards = env_rollouts(models, policy, physics, key, episodes, length)
+    return rewards.sum(axis=1)
