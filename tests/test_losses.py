@@ -265,10 +265,17 @@ def test_optimizer_learning_rate_is_traced_and_vmappable():
     np.testing.assert_allclose(updates, -lrs[:, None] * jnp.sign(grads["w"]), rtol=1e-4)
     np.testing.assert_allclose(lr_seen, lrs)
 
-    step = jax.jit(lambda state: make_optimizer(1e-3).update(grads, state, params))
-    step(make_optimizer(1e-3).init(params))
-    step(make_optimizer(5e-4).init(params))  # another learning rate: same compiled step
-    assert step._cache_size() == 1
+    traces = []
+
+    @jax.jit
+    def step(state):
+        traces.append(1)  # runs once per trace
+        return make_optimizer(1e-3).update(grads, state, params)
+
+    u_a, _ = step(make_optimizer(1e-3).init(params))
+    u_b, _ = step(make_optimizer(5e-4).init(params))  # another learning rate: no new trace
+    assert len(traces) == 1
+    np.testing.assert_allclose(u_b["w"], 0.5 * u_a["w"], rtol=1e-5)  # the rate is read from the state
 
 
 def test_public_api_is_listed():

@@ -3,6 +3,8 @@ jit/vmap parity, derivatives that iLQR needs, and the state mask."""
 
 from __future__ import annotations
 
+import functools
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -34,6 +36,13 @@ from ganmpc_jax.normalize import (
 
 N, M, T = 3, 2, 4
 SMALL = (16, 16)
+
+
+@functools.lru_cache(maxsize=None)
+def _init(maker, config, seed=0):
+    """``(model, params)`` for a config, initialised once per test session (inits cost compiles)."""
+    model = maker(config)
+    return model, model.init(jax.random.key(seed))
 
 
 def _zero_output_layer(variables, bias=None):
@@ -82,31 +91,32 @@ def test_fit_transition_stats():
 
 def test_dynamics_shapes_default_config():
     model = make_dynamics(DynamicsConfig(obs_dim=N, action_dim=M))
-    params = model.init(jax.random.key(0))
+    params = jax.eval_shape(model.init, jax.random.key(0))
     kernels = [params.net["params"][f"hidden_{i}"]["kernel"].shape for i in range(4)]
     assert kernels == [(N + M, 200), (200, 200), (200, 200), (200, 200)]
-    assert model.apply(params, jnp.ones(N), jnp.ones(M)).shape == (N,)
-    assert model.apply(params, jnp.ones((5, N)), jnp.ones((5, M))).shape == (5, N)
-    assert model.dynamics(jnp.ones(N), jnp.ones(M), 0, params).shape == (N,)
+    assert params.net["params"]["out"]["kernel"].shape == (200, N)
+    x, u = jax.ShapeDtypeStruct((N,), jnp.float32), jax.ShapeDtypeStruct((M,), jnp.float32)
+    assert jax.eval_shape(model.apply, params, x, u).shape == (N,)
+    xb, ub = jax.ShapeDtypeStruct((5, N), jnp.float32), jax.ShapeDtypeStruct((5, M), jnp.float32)
+    assert jax.eval_shape(model.apply, params, xb, ub).shape == (5, N)
+    assert jax.eval_shape(model.dynamics, x, u, 0, params).shape == (N,)
 
 
 def test_dynamics_zero_network_is_mean_delta():
     """next = obs + mean_dx + std_dx * net(...): with net == 0, next = obs + mean_dx."""
-    model = make_dynamics(DynamicsConfig(N, M, hidden=SMALL))
+    model, params = _init(make_dynamics, DynamicsConfig(N, M, hidden=SMALL))
     stats = TransitionStats(
         obs=NormStats(jnp.array([1.0, 2.0, 3.0]), jnp.array([2.0, 2.0, 2.0])),
         delta=NormStats(jnp.array([0.1, -0.2, 0.3]), jnp.array([0.5, 0.5, 0.5])),
     )
-    params = model.init(jax.random.key(0), stats)
-    params = params._replace(net=_zero_output_layer(params.net, bias=[1.0, 0.0, -2.0]))
+    params = params._replace(stats=stats, net=_zero_output_layer(params.net, bias=[1.0, 0.0, -2.0]))
     x = jnp.array([0.0, 1.0, -1.0])
     # net output is the bias (1, 0, -2): delta = mean + std * bias
     np.testing.assert_allclose(model.apply(params, x, jnp.zeros(M)), x + jnp.array([0.6, -0.2, -0.7]), rtol=1e-6)
 
 
 def test_dynamics_jit_vmap_equals_loop_and_stats_get_no_gradient():
-    model = make_dynamics(DynamicsConfig(N, M, hidden=SMALL))
-    params = model.init(jax.random.key(1))
+    model, params = _init(make_dynamics, DynamicsConfig(N, M, hidden=SMALL))
     xs = jax.random.normal(jax.random.key(2), (4, N))
     us = jax.random.normal(jax.random.key(3), (4, M))
     batched = jax.jit(jax.vmap(model.apply, in_axes=(None, 0, 0)))(params, xs, us)
@@ -120,12 +130,16 @@ def test_dynamics_jit_vmap_equals_loop_and_stats_get_no_gradient():
 
 @pytest.mark.parametrize("activation", ["relu", "swish"])
 def test_dynamics_derivatives_for_ilqr(activation):
-    model = make_dynamics(DynamicsConfig(N, M, hidden=SMALL, activation=activation))
-    params = model.init(jax.random.key(4))
+    model, params = _init(make_dynamics, DynamicsConfig(N, M, hidden=SMALL, activation=activation))
     x, u = jnp.array([0.3, -0.2, 0.1]), jnp.array([0.5, -0.5])
-    fx, fu = jax.jacobian(model.dynamics, argnums=(0, 1))(x, u, 0, params)
+    derivatives = jax.jit(
+        lambda x, u: (
+            jax.jacobian(model.dynamics, argnums=(0, 1))(x, u, 0, params),
+            jax.hessian(model.dynamics, argnums=(0, 1))(x, u, 0, params),
+        )
+    )
+    (fx, fu), hess = derivatives(x, u)
     assert fx.shape == (N, N) and fu.shape == (N, M)
-    hess = jax.hessian(model.dynamics, argnums=(0, 1))(x, u, 0, params)
     assert hess[0][0].shape == (N, N, N) and hess[1][1].shape == (N, M, M)
     assert all(bool(jnp.all(jnp.isfinite(h))) for h in jax.tree.leaves(hess))
     if activation == "swish":  # smooth: curvature really comes through
@@ -133,17 +147,19 @@ def test_dynamics_derivatives_for_ilqr(activation):
 
 
 def test_dynamics_jacobian_matches_finite_differences():
+    model, params = _init(make_dynamics, DynamicsConfig(N, M, hidden=SMALL, activation="tanh"))
     with jax.enable_x64(True):
-        model = make_dynamics(DynamicsConfig(N, M, hidden=SMALL, activation="tanh"))
-        params = jax.tree.map(lambda a: jnp.asarray(a, jnp.float64), model.init(jax.random.key(5)))
+        params = jax.tree.map(lambda a: jnp.asarray(a, jnp.float64), params)
         x, u = jnp.array([0.3, -0.2, 0.1]), jnp.array([0.5, -0.5])
-        fx = jax.jacobian(model.dynamics)(x, u, 0, params)
-        eps = 1e-6
-        fd = jnp.stack(
-            [(model.dynamics(x + eps * e, u, 0, params) - model.dynamics(x - eps * e, u, 0, params)) / (2 * eps)
-             for e in jnp.eye(N)],
-            axis=1,
-        )
+
+        @jax.jit
+        def jacobian_and_fd(x, u, params):
+            eps = 1e-6
+            step = jax.vmap(model.dynamics, in_axes=(0, None, None, None))
+            fd = (step(x + eps * jnp.eye(N), u, 0, params) - step(x - eps * jnp.eye(N), u, 0, params)).T / (2 * eps)
+            return jax.jacobian(model.dynamics)(x, u, 0, params), fd
+
+        fx, fd = jacobian_and_fd(x, u, params)
         np.testing.assert_allclose(fx, fd, rtol=1e-6, atol=1e-8)
 
 
@@ -154,14 +170,17 @@ def test_bad_config_gives_one_clear_error():
         PolicyConfig(0, M)
     with pytest.raises(ValueError, match="alpha_init"):
         CostConfig(N, M, T, alpha_init=1.0)
+    with pytest.raises(ValueError, match="mask"):
+        make_discriminator(DiscriminatorConfig(N)).init(jax.random.key(0), mask=jnp.ones(N + 1))
+    with pytest.raises(ValueError, match="target"):
+        bind_cost_params(None, jnp.ones(N + 1), identity_stats(N))
 
 
 # --------------------------------------------------------------------------- policy, N_Psi
 
 
 def test_policy_shapes_bounds_jit_vmap():
-    model = make_policy(PolicyConfig(N, M, hidden=SMALL))
-    params = model.init(jax.random.key(6))
+    model, params = _init(make_policy, PolicyConfig(N, M, hidden=SMALL))
     obs = 100.0 * jax.random.normal(jax.random.key(7), (6, N))
     act = jax.jit(model.apply)(params, obs)
     assert act.shape == (6, M)
@@ -172,8 +191,7 @@ def test_policy_shapes_bounds_jit_vmap():
 
 
 def test_next_state_shapes_and_horizon_is_iterated_apply():
-    model = make_next_state(NextStateConfig(N, hidden=SMALL))
-    params = model.init(jax.random.key(8))
+    model, params = _init(make_next_state, NextStateConfig(N, hidden=SMALL))
     x = jnp.array([0.1, 0.2, 0.3])
     assert model.apply(params, x).shape == (N,)
     horizon = model.predict_horizon(params, x, 3)
@@ -188,8 +206,7 @@ def test_next_state_shapes_and_horizon_is_iterated_apply():
 
 
 def _cost_setup(target=None, mask=None, hidden=SMALL, activation="relu"):
-    model = make_cost(CostConfig(N, M, T, hidden=hidden, activation=activation))
-    learned = model.init(jax.random.key(9))
+    model, learned = _init(make_cost, CostConfig(N, M, T, hidden=hidden, activation=activation))
     stats = NormStats(jnp.array([0.0, 1.0, -1.0]), jnp.array([1.0, 2.0, 0.5]))
     target = jnp.array([1.0, 1.0, 0.0]) if target is None else target
     params = bind_cost_params(learned, target, stats, mask=mask, gamma=2.0, state_weight=0.5, action_weight=0.1)
@@ -283,8 +300,7 @@ def test_cost_mask_removes_masked_target_entries():
 
 
 def test_discriminator_shapes():
-    model = make_discriminator(DiscriminatorConfig(N, lstm_size=8))
-    params = model.init(jax.random.key(11))
+    model, params = _init(make_discriminator, DiscriminatorConfig(N, lstm_size=8))
     states = jax.random.normal(jax.random.key(12), (7, 5, N))
     apply = jax.jit(model.apply)
     logits = apply(params, states)
@@ -298,8 +314,8 @@ def test_discriminator_shapes():
 
 def test_discriminator_mask_removes_influence():
     mask = jnp.array([1.0, 0.0, 1.0])
-    model = make_discriminator(DiscriminatorConfig(N, lstm_size=8))
-    params = model.init(jax.random.key(13), fit_stats(jnp.ones((2, N)) * jnp.array([[1.0], [3.0]])), mask)
+    model, params = _init(make_discriminator, DiscriminatorConfig(N, lstm_size=8))
+    params = params._replace(stats=fit_stats(jnp.ones((2, N)) * jnp.array([[1.0], [3.0]])), mask=mask)
     states = jax.random.normal(jax.random.key(14), (4, 5, N))
     changed = states.at[..., 1].set(1e3)
     logits_and_grads = jax.jit(jax.value_and_grad(lambda s: jnp.sum(model.apply(params, s))))
