@@ -241,6 +241,8 @@ def test_cost_per_step_target_is_indexed_by_t():
             model.terms(x, jnp.zeros(M), t, single).distance,
             rtol=1e-6,
         )
+    with pytest.raises(ValueError, match="T\\+1"):
+        model.cost(x, jnp.zeros(M), 0, params._replace(target=targets[:T]))
 
 
 @pytest.mark.parametrize("activation", ["relu", "swish"])

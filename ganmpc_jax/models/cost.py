@@ -251,6 +251,11 @@ def make_cost(config: CostConfig) -> CostModel:
             )
         stats = jax.lax.stop_gradient(params.stats)
         if params.target.ndim == 2:
+            if params.target.shape != (horizon + 1, n):
+                raise ValueError(
+                    f"a per-step target must have shape (T+1, n) = ({horizon + 1}, {n}), "
+                    f"got {params.target.shape}"
+                )
             goal = params.target[jnp.clip(t, 0, params.target.shape[0] - 1)]
         else:
             goal = params.target
