@@ -183,10 +183,17 @@ def _evaluate(models, policy, physics_params, seed, episodes, length, demo_retur
     fn = jax.jit(lambda k, pol, ph: evaluate(k, models, pol, ph, episodes=episodes, length=length))
     returns = np.asarray(fn(jax.random.PRNGKey(seed), policy, physics_params))
     wall = time.time() - t0
-    mean, std = float(returns.mean()), float(returns.std())
+    mean, std, demo = float(returns.mean()), float(returns.std()), float(demo_return)
+    # The relative reward is undefined for a demonstrator that earned nothing.
+    rel = (mean / demo, std / demo) if demo > 0 else (None, None)
     return dict(mean=mean, std=std, episodes=int(episodes), length=int(length), returns=returns.tolist(),
-                demonstrator_return=float(demo_return), relative_reward=mean / float(demo_return),
-                relative_std=std / float(demo_return), seed=int(seed), wall_s=wall)
+                demonstrator_return=demo, relative_reward=rel[0], relative_std=rel[1], seed=int(seed), wall_s=wall)
+
+
+def _rel(result) -> str:
+    if result["relative_reward"] is None:
+        return "undefined (the demonstrator's return is 0)"
+    return f"{result['relative_reward']:.3f} +- {result['relative_std']:.3f}"
 
 
 def cmd_train(args) -> int:
@@ -279,8 +286,8 @@ def cmd_train(args) -> int:
                   date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"))
     _write_json(out / "eval.json", result)
     print(f"return {result['mean']:.1f} +- {result['std']:.1f} over {result['episodes']} episodes; "
-          f"relative reward {result['relative_reward']:.3f} +- {result['relative_std']:.3f} "
-          f"(demonstrator {result['demonstrator_return']:.1f}); total {time.time() - t0:.1f}s")
+          f"relative reward {_rel(result)} (demonstrator {result['demonstrator_return']:.1f}); "
+          f"total {time.time() - t0:.1f}s")
     return 0
 
 
@@ -297,7 +304,7 @@ def cmd_eval(args) -> int:
     result.update(checkpoint=step, date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"))
     _write_json(args.run_dir / "eval.json", result)
     print(f"checkpoint {step}: return {result['mean']:.1f} +- {result['std']:.1f} over {episodes} episodes; "
-          f"relative reward {result['relative_reward']:.3f}")
+          f"relative reward {_rel(result)}")
     return 0
 
 

@@ -1,0 +1,37 @@
+"""Shared test setup: a persistent compilation cache for this session, and small demonstrations.
+
+Several tests compile the same programs (the CLI and the library paths, a run and its resume);
+the cache makes every compile after the first one cheap.
+"""
+
+import os
+import tempfile
+
+import jax
+import pytest
+
+jax.config.update("jax_compilation_cache_dir",
+                  os.environ.get("GANMPC_TEST_JAX_CACHE") or tempfile.mkdtemp(prefix="ganmpc-jax-cache-"))
+jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
+jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
+
+
+def record_test_demos(path, task="pendulum", num_episodes=4, num_steps=40, seed=0):
+    """Records a small demonstration file with a fixed smooth feedback policy (not an expert).
+
+    Tests of the training machinery need real transitions of the task, not a good demonstrator.
+    """
+    import jax.numpy as jnp
+
+    from ganmpc_jax import demos, envs, experts
+
+    env = envs.make(task)
+    gain = jnp.linspace(0.5, 1.5, env.observation_size)
+    policy = lambda obs: jnp.tanh(jnp.sum(gain * obs) * jnp.ones(env.action_size))  # noqa: E731
+    arrays = experts.record(env, policy, num_episodes=num_episodes, seed=seed, num_steps=num_steps)
+    return demos.save(path, arrays, dict(task=task, physics={}, algorithm="fixed-feedback-test-policy", seed=seed))
+
+
+@pytest.fixture(scope="session")
+def pendulum_demo_file(tmp_path_factory):
+    return record_test_demos(tmp_path_factory.mktemp("demos") / "pendulum.npz")

@@ -1,0 +1,107 @@
+"""Algorithm 1 end to end at tiny sizes: finite metrics, a learning discriminator, vmap over seeds
+equal to separate runs, and the baselines' losses wired in."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from ganmpc_jax import config as config_lib, demos, envs, losses
+from ganmpc_jax.agent import make_models
+from ganmpc_jax.train import demo_data, train
+
+TINY = dict(num_demos=4, traj_len=20, n_pre=1, n_dyn=1, n_mpc=2, horizon=3, gen_len=3, batch_size=4,
+            dyn_hidden=(16, 16), cost_hidden=(16, 16), policy_hidden=(16,), next_state_hidden=(16,),
+            disc_hidden=8, ilqr_iterations=2, bc_epochs=1, ns_epochs=1, eval_episodes=2, eval_len=10)
+
+
+@pytest.fixture(scope="module")
+def setup(pendulum_demo_file):
+    cfg, hp = config_lib.resolve("pendulum", "gan-mpc", "smoke", dict(TINY, lr=1e-3))
+    models = make_models(cfg)
+    data = demo_data(demos.load("pendulum", pendulum_demo_file), cfg)
+    physics = envs.physics_params("pendulum", pole_mass=2.0)
+    return cfg, hp, models, data, physics
+
+
+@pytest.fixture(scope="module")
+def run(setup):
+    cfg, hp, models, data, physics = setup
+    fn = jax.jit(lambda k, h: train(k, models, h, physics, data))
+    return fn, fn(jax.random.PRNGKey(0), hp)
+
+
+def test_two_iterations_give_finite_metrics_and_fill_the_replay_set(setup, run):
+    cfg = setup[0]
+    _, (state, metrics) = run
+    assert int(state.iteration) == cfg.n_mpc
+    assert int(state.buffer_count) == cfg.n_mpc * cfg.k_rollouts
+    for name in ("rollout_return", "dyn_loss", "disc_loss", "disc_r1", "gen_loss", "cost_alpha"):
+        assert metrics[name].shape == (cfg.n_mpc,), name
+        assert np.all(np.isfinite(metrics[name])), (name, metrics[name])
+    # The replay set holds real env transitions: no row of zeros left in the filled part.
+    assert np.all(np.abs(np.asarray(state.buffer_obs)).sum(axis=-1) > 0)
+    # The generator moved away from its initialisation (init_state draws it with the 7th key).
+    fresh = setup[2].cost.init(jax.random.split(jax.random.PRNGKey(0), 9)[6])
+    moved = jax.tree.map(lambda a, b: float(jnp.max(jnp.abs(a - b))), fresh, state.cost)
+    assert max(jax.tree.leaves(moved)) > 0
+
+
+def test_discriminator_loss_falls_on_fixed_data(setup, run):
+    """Demonstrator windows against windows of the imitator's own env rollouts (heavier pole)."""
+    cfg, hp, models, data, physics = setup
+    _, (state, _) = run
+    P = cfg.gen_len
+    real = data.obs[:, :P]
+    fake = state.buffer_obs[:, :P]
+    batch = losses.DiscriminatorBatch(real, fake)
+    opt = losses.make_optimizer(1e-2, 1.0)
+
+    @jax.jit
+    def fit(disc):
+        def body(carry, _):
+            disc, opt_state = carry
+            (loss, _), g = jax.value_and_grad(losses.discriminator_loss, has_aux=True)(
+                disc, batch, models.discriminator, 1.0)
+            upd, opt_state = opt.update(g, opt_state, disc)
+            return (jax.tree.map(lambda p, u: p + u, disc, upd), opt_state), loss
+        return jax.lax.scan(body, (disc, opt.init(disc)), None, length=30)[1]
+
+    curve = np.asarray(fit(state.disc))
+    assert curve[-1] < curve[0] - 0.05, curve
+
+
+def test_vmap_over_seeds_equals_separate_runs(setup, run):
+    cfg, hp, models, data, physics = setup
+    fn, (state0, metrics0) = run
+    state1, metrics1 = fn(jax.random.PRNGKey(1), hp)
+    batched = jax.jit(jax.vmap(lambda k: train(k, models, hp, physics, data)))
+    bstate, bmetrics = batched(jnp.stack([jax.random.PRNGKey(0), jax.random.PRNGKey(1)]))
+    for i, (s, m) in enumerate([(state0, metrics0), (state1, metrics1)]):
+        for k in m:
+            np.testing.assert_allclose(bmetrics[k][i], m[k], rtol=2e-4, atol=2e-5, err_msg=k)
+        for a, b in zip(jax.tree.leaves(s.cost), jax.tree.leaves(jax.tree.map(lambda x: x[i], bstate.cost))):
+            np.testing.assert_allclose(b, a, rtol=2e-4, atol=2e-6)
+
+
+def test_hyperparameters_are_traced_not_static(setup, run):
+    """A sweep over hyperparameters is one compile: HParams enters the run as data."""
+    hp = setup[1]
+    fn, (state0, _) = run
+    before = fn._cache_size()
+    state, _ = fn(jax.random.PRNGKey(0), hp.replace(r1=2.0, polyak=0.5, gamma=3.0, lr=2e-3))
+    assert fn._cache_size() == before
+    diff = jax.tree.map(lambda a, b: float(jnp.max(jnp.abs(a - b))), state0.cost, state.cost)
+    assert max(jax.tree.leaves(diff)) > 0  # the new values were used
+
+
+@pytest.mark.parametrize("algo", ["l2-mpc-sa", "bc"])  # l2-mpc-s differs only in its loss (test_losses)
+def test_baselines_train(setup, algo):
+    cfg, hp, models, data, physics = setup
+    cfg2, _ = config_lib.resolve("pendulum", algo, "smoke", dict(TINY, n_mpc=1))
+    m2 = make_models(cfg2)
+    state, metrics = jax.jit(lambda k: train(k, m2, hp, physics, data))(jax.random.PRNGKey(0))
+    if algo == "bc":
+        assert metrics == {}
+    else:
+        assert np.all(np.isfinite(metrics["gen_loss"])) and np.all(np.isfinite(metrics["dyn_loss"]))
