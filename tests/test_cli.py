@@ -1,0 +1,121 @@
+"""The CLI end to end at tiny sizes: a run folder, resume equal to an uninterrupted run,
+re-evaluation, the library policy driving dm_control's own env, and one-line errors."""
+
+import json
+import shutil
+import subprocess
+import sys
+
+import jax
+import numpy as np
+import pytest
+
+from ganmpc_jax import cli, load_policy
+from ganmpc_jax.runs import load_state
+
+TINY_FLAGS = ["--num-demos", "4", "--traj-len", "20", "--n-mpc", "2", "--horizon", "3", "--gen-len", "3",
+              "--batch-size", "4", "--dyn-hidden", "16,16", "--cost-hidden", "16,16", "--policy-hidden", "16",
+              "--next-state-hidden", "16", "--disc-hidden", "8", "--ilqr-iterations", "2", "--bc-epochs", "1",
+              "--ns-epochs", "1", "--eval-episodes", "2", "--eval-len", "10", "--lr", "1e-3"]
+
+
+def _train(out, demo_file, *extra):
+    return cli.main(["train", "--task", "pendulum", "--pole-mass", "2", "--preset", "smoke", "--seed", "3",
+                     "--demos", str(demo_file), "--out", str(out), *TINY_FLAGS, *extra])
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory, pendulum_demo_file):
+    out = tmp_path_factory.mktemp("runs") / "a"
+    assert _train(out, pendulum_demo_file) == 0
+    return out
+
+
+def test_run_folder_contents(run_dir):
+    resolved = json.loads((run_dir / "config.json").read_text())
+    assert resolved["physics"] == {"pole_mass": 2.0} and resolved["config"]["n_mpc"] == 2
+    lines = (run_dir / "metrics.jsonl").read_text().splitlines()
+    assert [json.loads(x)["iteration"] for x in lines] == [1, 2]
+    assert sorted(p.name for p in (run_dir / "checkpoints").iterdir() if p.name.isdigit()) == ["0", "1", "2"]
+    assert list(run_dir.glob("events.out.tfevents.*"))
+    ev = json.loads((run_dir / "eval.json").read_text())
+    for key in ("mean", "std", "episodes", "demonstrator_return", "relative_reward"):
+        assert key in ev
+    assert ev["episodes"] == 2 and len(ev["returns"]) == 2
+    assert ev["mean"] == pytest.approx(np.mean(ev["returns"]))
+
+
+def test_resume_equals_uninterrupted(run_dir, tmp_path, pendulum_demo_file):
+    out = tmp_path / "b"
+    shutil.copytree(run_dir, out)
+    # Interrupt after iteration 1: drop the last checkpoint and its metrics line.
+    shutil.rmtree(out / "checkpoints" / "2")
+    lines = (out / "metrics.jsonl").read_text().splitlines()
+    (out / "metrics.jsonl").write_text(lines[0] + "\n")
+    (out / "eval.json").unlink()
+    assert _train(out, pendulum_demo_file, "--resume", "--no-eval") == 0
+    *_, step_a, state_a = load_state(run_dir)
+    *_, step_b, state_b = load_state(out)
+    assert step_a == step_b == 2
+    for a, b in zip(jax.tree.leaves(state_a), jax.tree.leaves(state_b)):
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+    assert [json.loads(x)["rollout_return"] for x in (out / "metrics.jsonl").read_text().splitlines()] == \
+        [json.loads(x)["rollout_return"] for x in (run_dir / "metrics.jsonl").read_text().splitlines()]
+
+
+def test_existing_run_is_not_overwritten(run_dir, pendulum_demo_file, capsys):
+    before = (run_dir / "config.json").read_text()
+    assert _train(run_dir, pendulum_demo_file) == 2
+    assert "--resume" in capsys.readouterr().err
+    assert (run_dir / "config.json").read_text() == before
+
+
+def test_eval_command_reevaluates(run_dir, capsys):
+    assert cli.main(["eval", str(run_dir), "--episodes", "2"]) == 0
+    ev = json.loads((run_dir / "eval.json").read_text())
+    assert ev["checkpoint"] == 2 and ev["episodes"] == 2
+    assert "relative reward" in capsys.readouterr().out
+
+
+def test_load_policy_drives_dm_control(run_dir):
+    from dm_control import suite
+
+    policy = load_policy(run_dir)
+    act = jax.jit(policy.act)
+    env = suite.load("pendulum", "swingup", task_kwargs={"random": 0})
+    ts = env.reset()
+    obs = np.concatenate([np.ravel(v) for v in ts.observation.values()]).astype(np.float32)
+    carry = policy.init(obs)
+    for _ in range(3):
+        carry, action = act(carry, obs)
+        action = np.asarray(action)
+        assert action.shape == (1,) and np.all(np.abs(action) <= 1.0)
+        ts = env.step(action)
+        obs = np.concatenate([np.ravel(v) for v in ts.observation.values()]).astype(np.float32)
+    assert int(carry) == 3
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["train", "--task", "walker"], "--task"),
+    (["train", "--task", "pendulum", "--pole-mass", "0"], "--pole-mass"),
+    (["train", "--task", "pendulum", "--pole-mass", "nan"], "--pole-mass"),
+    (["train", "--task", "pendulum", "--torso-mass", "2"], "does not apply"),
+    (["train", "--task", "pendulum", "--bogus-flag"], "--bogus-flag"),
+    (["train", "--task", "pendulum", "--demos", "/nonexistent/demos.npz"], "not found"),
+    (["eval", "/nonexistent/run"], "not a run folder"),
+])
+def test_bad_input_is_one_line_exit_2(argv, needle, capsys, tmp_path):
+    if argv[0] == "train":
+        argv = argv + ["--out", str(tmp_path / "r")]
+    assert cli.main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and needle in err[0], err
+    assert not (tmp_path / "r" / "config.json").exists()
+
+
+def test_bad_input_from_a_shell_has_no_traceback(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "ganmpc_jax.cli", "train", "--task", "pendulum",
+                           "--pole-mass", "-1", "--out", str(tmp_path / "r")], capture_output=True, text=True)
+    assert proc.returncode == 2
+    lines = [x for x in proc.stderr.splitlines() if x.strip()]
+    assert len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
