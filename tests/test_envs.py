@@ -6,6 +6,7 @@ one batched step per task serves parity, and small fixed batches serve the rest.
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 
@@ -24,14 +25,21 @@ from ganmpc_jax import envs
 
 DM_NAMES = {"cartpole": ("cartpole", "balance"), "pendulum": ("pendulum", "swingup"), "cheetah": ("cheetah", "run")}
 N_STATES = 100
+PARITY_VARIANTS = {  # default physics and >= 2 variants each; varied keywords span the paper's range
+    "pendulum": [{}, {"pole_mass": 2.0}, {"pole_mass": 4.0}],
+    "cartpole": [{}, {"pole_mass": 2.0, "cart_mass": 0.5}, {"pole_mass": 4.0, "cart_mass": 3.0, "cart_size": 2.0}],
+}
 
 # --------------------------------------------------------------------------------------------
 # dm_control reference: the same edit, written independently of envs/ from the issue's wording.
 
 
-def dm_variant(task: str, **physics):
-    """A dm_control env of ``task`` with ``physics`` applied to its MjModel, plus mj_setConst."""
-    env = suite.load(*DM_NAMES[task], task_kwargs={"random": 0})
+def dm_variant(task: str, seed: int = 0, **physics):
+    """A dm_control env of ``task`` with ``physics`` applied to its MjModel, mj_setConst, then reset.
+
+    The reset draws its initial state from ``np.random.RandomState(seed)``.
+    """
+    env = suite.load(*DM_NAMES[task], task_kwargs={"random": seed})
     named, model = env.physics.named.model, env.physics.model.ptr
 
     def scale_body(body, f):
@@ -75,23 +83,32 @@ def dm_one_steps(env, qpos, qvel, actions):
     return {k: np.asarray(v) for k, v in out.items()}
 
 
-def batched_step(env):
-    """``(qpos, qvel, actions, physics) -> State`` for a batch, one compile per batch shape."""
+@functools.cache
+def compiled(task: str):
+    """The few compiled functions of ``task`` that all tests share (each compiles once per shape).
 
-    def one(q, v, a, p):
-        return env.step(env.reset_to(q, v, p), a, p)
+    Returns:
+      ``(env, reset, reset_to, step)``: ``reset(keys, physics)``, ``reset_to(qpos, qvel, physics)``
+      and ``step(states, actions, physics)``, jitted and vmapped over a leading batch axis of all
+      arguments. (Jit the resets too: arrays made by eager calls are uncommitted, and a jitted
+      step compiles once more for them.)
+    """
+    env = envs.make(task)
+    return env, jax.jit(jax.vmap(env.reset)), jax.jit(jax.vmap(env.reset_to)), jax.jit(jax.vmap(env.step))
 
-    return jax.jit(jax.vmap(one))
+
+def repeat(physics, n):
+    """Each variant of a stacked `PhysicsParams` ``n`` times in a row: (V, ...) -> (V * n, ...)."""
+    return jax.tree_util.tree_map(lambda x: jnp.repeat(x, n, axis=0), physics)
 
 
 def parity(task, variants, qpos, qvel, actions):
     """Ours and dm_control's one-step results for every variant; arrays (V * B, ...)."""
-    env = envs.make(task)
-    physics = envs.stack([envs.physics_params(task, **v) for v in variants])
+    env, _, reset_to, step = compiled(task)
     n = len(variants)
     tile = lambda x: np.tile(x, (n,) + (1,) * (x.ndim - 1))
-    p = jax.tree_util.tree_map(lambda x: jnp.repeat(x, len(qpos), axis=0), physics)
-    ours = batched_step(env)(tile(qpos), tile(qvel), tile(actions), p)
+    p = repeat(envs.stack([envs.physics_params(task, **v) for v in variants]), len(qpos))
+    ours = step(reset_to(tile(qpos), tile(qvel), p), tile(actions), p)
     ref = [dm_one_steps(dm_variant(task, **v), qpos, qvel, actions) for v in variants]
     ref = {k: np.concatenate([r[k] for r in ref]) for k in ref[0]}
     got = {
@@ -222,8 +239,7 @@ def test_pendulum_parity():
     qpos = rng.uniform(-np.pi, np.pi, (N_STATES, 1))
     qvel = rng.uniform(-8.0, 8.0, (N_STATES, 1))
     actions = rng.uniform(-1.0, 1.0, (N_STATES, 1))
-    variants = [{}, {"pole_mass": 2.0}, {"pole_mass": 4.0}]
-    got, ref = parity("pendulum", variants, qpos, qvel, actions)
+    got, ref = parity("pendulum", PARITY_VARIANTS["pendulum"], qpos, qvel, actions)
     np.testing.assert_allclose(got["qpos"], ref["qpos"], atol=1e-5)
     np.testing.assert_allclose(got["qvel"], ref["qvel"], atol=1e-5)
     np.testing.assert_allclose(got["obs"], ref["obs"], atol=1e-4)
@@ -237,8 +253,7 @@ def test_cartpole_parity():
     qpos = np.stack([rng.uniform(-1.8, 1.8, N_STATES), rng.uniform(-np.pi, np.pi, N_STATES)], -1)
     qvel = np.stack([rng.uniform(-3.0, 3.0, N_STATES), rng.uniform(-10.0, 10.0, N_STATES)], -1)
     actions = rng.uniform(-1.1, 1.1, (N_STATES, 1))  # a little outside [-1, 1]: clamped, reward unclamped
-    variants = [{}, {"pole_mass": 2.0, "cart_mass": 0.5}, {"pole_mass": 4.0, "cart_mass": 3.0, "cart_size": 2.0}]
-    got, ref = parity("cartpole", variants, qpos, qvel, actions)
+    got, ref = parity("cartpole", PARITY_VARIANTS["cartpole"], qpos, qvel, actions)
     np.testing.assert_allclose(got["qpos"], ref["qpos"], atol=1e-5)
     np.testing.assert_allclose(got["qvel"], ref["qvel"], atol=1e-5)
     np.testing.assert_allclose(got["obs"], ref["obs"], atol=1e-4)
@@ -249,8 +264,9 @@ def test_cartpole_parity():
 @pytest.mark.parametrize("task", ["pendulum", "cartpole"])
 def test_reset_distribution(task):
     """Initial states drawn in dm_control's ranges; 256 draws in one compile."""
-    env = envs.make(task)
-    states = jax.jit(jax.vmap(env.reset))(jax.random.split(jax.random.key(1), 256))
+    env, reset, _, _ = compiled(task)
+    n = len(PARITY_VARIANTS[task]) * N_STATES  # the shared compiled batch
+    states = reset(jax.random.split(jax.random.key(1), n), repeat(envs.stack([env.physics]), n))
     qpos, qvel = np.asarray(states.pipeline_state.qpos), np.asarray(states.pipeline_state.qvel)
     if task == "pendulum":
         assert qpos.min() >= -np.pi and qpos.max() < np.pi and qpos.std() > 1.5
@@ -273,57 +289,124 @@ def test_reset_distribution(task):
 # Variants in one vmap equal separate envs; long rollouts stay finite.
 
 
-def _rollout(env, states, actions, physics=None):
-    """Scans ``T`` steps; actions ``(T, B, nu)``; returns the final states and rewards ``(T, B)``."""
 
-    def body(s, a):
-        s = jax.vmap(env.step)(s, a) if physics is None else jax.vmap(env.step)(s, a, physics)
-        return s, s.reward
+@pytest.mark.parametrize("task", ["pendulum"])
+def test_vmap_over_variants_equals_separate_envs(task):
+    """A variant stepped inside the stacked vmap equals its own env (its physics as constants).
 
-    return jax.lax.scan(body, states, actions)
-
-
-@pytest.mark.parametrize("task, variants", [
-    ("pendulum", [{"pole_mass": m} for m in (1.0, 2.0, 3.0, 4.0)]),
-    ("cartpole", [{}, {"pole_mass": 3.0, "cart_mass": 2.0, "cart_size": 0.5}]),
-])
-def test_vmap_over_variants_equals_separate_envs(task, variants):
-    steps, seeds = 100, 4
-    env = envs.make(task)
-    stacked = envs.stack([envs.physics_params(task, **v) for v in variants])
-    keys = jax.random.split(jax.random.key(2), len(variants) * seeds).reshape(len(variants), seeds)
-    actions = jax.random.uniform(jax.random.key(3), (steps, len(variants), seeds, env.action_size), minval=-1, maxval=1)
-
-    # All variants and seeds in one compiled call: (V * S) flat batch.
-    flat_p = jax.tree_util.tree_map(lambda x: jnp.repeat(x, seeds, axis=0), stacked)
-
-    @jax.jit
-    def together(keys, actions, physics):
-        s0 = jax.vmap(env.reset)(keys, physics)
-        return _rollout(env, s0, actions, physics)
-
-    final, rewards = together(keys.reshape(-1), actions.reshape(steps, -1, env.action_size), flat_p)
-    for i, v in enumerate(variants):
-        alone = envs.make(task, **v)
-        f = jax.jit(lambda k, a: _rollout(alone, jax.vmap(alone.reset)(k), a))
-        final_i, rewards_i = f(keys[i], actions[:, i])
-        sl = slice(i * seeds, (i + 1) * seeds)
-        np.testing.assert_allclose(final.pipeline_state.qpos[sl], final_i.pipeline_state.qpos, atol=1e-4)
-        np.testing.assert_allclose(rewards[:, sl], rewards_i, atol=1e-4)
+    One task suffices for the mechanism (the same `PhysicsParams.apply` for all tasks), and a
+    separate env costs a compile; the parity tests check every task's stacked variants against
+    separate dm_control envs.
+    """
+    env, reset, _, step = compiled(task)
+    variants = PARITY_VARIANTS[task]
+    n, b = len(variants), N_STATES
+    keys = jax.random.split(jax.random.key(2), n * b)
+    p = repeat(envs.stack([envs.physics_params(task, **v) for v in variants]), b)
+    states = reset(keys, p)
+    actions = jax.random.uniform(jax.random.key(3), (n * b, env.action_size), minval=-1, maxval=1)
+    together = step(states, actions, p)
+    alone_env = envs.make(task, **variants[-1])
+    sl = slice((n - 1) * b, n * b)
+    mine = jax.tree_util.tree_map(lambda x: x[sl], states)
+    alone = jax.jit(jax.vmap(alone_env.step))(mine, actions[sl])
+    for got, want in [(together.pipeline_state.qvel[sl], alone.pipeline_state.qvel), (together.obs[sl], alone.obs),
+                      (together.reward[sl], alone.reward)]:
+        np.testing.assert_allclose(got, want, rtol=1e-6, atol=1e-6)
 
 
-@pytest.mark.parametrize("task, variants", [
-    ("pendulum", [{"pole_mass": m} for m in (0.5, 1.0, 2.0, 3.0, 4.0)]),
-    ("cartpole", [{"pole_mass": p, "cart_mass": c, "cart_size": d} for p, c, d in
-                  [(1, 1, 1), (2, 1, 1), (1, 3, 1), (1, 1, 2), (4, 0.5, 0.5)]]),
-])
-def test_long_random_rollouts_stay_finite(task, variants):
-    env = envs.make(task)
-    stacked = envs.stack([envs.physics_params(task, **v) for v in variants])
-    keys = jax.random.split(jax.random.key(4), len(variants))
-    actions = jax.random.uniform(jax.random.key(5), (env.episode_length, len(variants), env.action_size), minval=-1, maxval=1)
-    run = jax.jit(lambda k, a, p: _rollout(env, jax.vmap(env.reset)(k, p), a, p))
-    final, rewards = run(keys, actions, stacked)
-    assert np.isfinite(np.asarray(rewards)).all()
-    assert all(np.isfinite(np.asarray(x)).all() for x in jax.tree_util.tree_leaves(final) if jnp.issubdtype(x.dtype, jnp.floating))
-    assert ((rewards >= 0) & (rewards <= 1)).all()
+@pytest.mark.parametrize("task", ["pendulum", "cartpole"])
+def test_long_random_rollouts_stay_finite(task):
+    """A full episode of uniform random actions for 100 seeds of each parity variant."""
+    env, reset, _, step = compiled(task)
+    variants = PARITY_VARIANTS[task]
+    n, b = len(variants), N_STATES
+    p = repeat(envs.stack([envs.physics_params(task, **v) for v in variants]), b)
+    states = reset(jax.random.split(jax.random.key(4), n * b), p)
+    actions = np.random.default_rng(5).uniform(-1, 1, (env.episode_length, n * b, env.action_size)).astype(np.float32)
+    low, high = jnp.inf, -jnp.inf
+    for a in actions:  # the compiled parity step, so no new compile; no host sync inside
+        states = step(states, a, p)
+        low, high = jnp.minimum(low, states.reward.min()), jnp.maximum(high, states.reward.max())
+    assert 0.0 <= float(low) <= float(high) <= 1.0
+    leaves = jax.tree_util.tree_leaves(states)
+    assert all(np.isfinite(np.asarray(x)).all() for x in leaves if jnp.issubdtype(x.dtype, jnp.floating))
+
+
+# --------------------------------------------------------------------------------------------
+# Cheetah: parity of one step and of the settling reset; long rollouts of the paper's imitators.
+
+CHEETAH_VARIANTS = [{}, {"torso_mass": 2.0, "broken_ankle": "front"}, {"torso_mass": 1.5, "broken_ankle": "back"}]
+PAPER_CHEETAHS = [{"torso_mass": m, "broken_ankle": a} for m in (1.0, 1.25, 1.5, 2.0) for a in (None, "front", "back")]
+
+
+def cheetah_states(n: int, seed: int):
+    """``n`` states from a dm_control cheetah under uniform random actions, every 5th step."""
+    env = dm_variant("cheetah", seed=seed)
+    rng = np.random.default_rng(seed)
+    qpos, qvel = [], []
+    for i in range(5 * n):
+        env.step(rng.uniform(-1.0, 1.0, 6))
+        if i % 5 == 4:
+            qpos.append(env.physics.data.qpos.copy())
+            qvel.append(env.physics.data.qvel.copy())
+    return np.asarray(qpos), np.asarray(qvel)
+
+
+def assert_close_scaled(got, want, tol, what):
+    """|got - want| <= tol * max(1, the largest |want| of that column)."""
+    scale = np.maximum(1.0, np.abs(want).max(axis=0))
+    err = np.abs(got - want) / scale
+    assert err.max() <= tol, f"{what}: max scaled error {err.max():.2e} > {tol} at {np.unravel_index(err.argmax(), err.shape)}"
+
+
+def test_cheetah_parity():
+    rng = np.random.default_rng(6)
+    qpos, qvel = cheetah_states(N_STATES, seed=6)
+    actions = rng.uniform(-1.0, 1.0, (N_STATES, 6))
+    got, ref = parity("cheetah", CHEETAH_VARIANTS, qpos, qvel, actions)
+    assert_close_scaled(got["qpos"], ref["qpos"], 2e-3, "qpos")
+    assert_close_scaled(got["qvel"], ref["qvel"], 2e-3, "qvel")
+    assert_close_scaled(got["obs"], ref["obs"], 2e-3, "obs")
+    np.testing.assert_allclose(got["reward"], ref["reward"], atol=2e-3)
+    assert np.abs(got["qvel"][N_STATES:2 * N_STATES] - got["qvel"][:N_STATES]).max() > 1e-2
+
+
+def test_cheetah_reset_matches_dm_control_settling():
+    """From dm_control's own joint draw, our 200-step settling reaches dm_control's initial state."""
+    env = envs.make("cheetah")
+    limited = env.mj_model.jnt_limited == 1
+    lower, upper = env.mj_model.jnt_range[limited].T
+    variants = PAPER_CHEETAHS[::4] + [CHEETAH_VARIANTS[1]]  # 3 torso masses x ankles, plus one more
+    seeds = list(range(10, 10 + len(variants)))
+    draws, want_q, want_v, want_obs = [], [], [], []
+    for seed, v in zip(seeds, variants):
+        q = env.mj_model.qpos0.copy()
+        q[limited] = np.random.RandomState(seed).uniform(lower, upper)  # dm_control's first draw
+        draws.append(q)
+        dm = dm_variant("cheetah", seed=seed, **v)  # its reset settles from that draw
+        want_q.append(dm.physics.data.qpos.copy())
+        want_v.append(dm.physics.data.qvel.copy())
+        want_obs.append(np.concatenate([np.ravel(x) for x in dm.task.get_observation(dm.physics).values()]))
+        assert dm.physics.data.time == 0.0
+    p = envs.stack([envs.physics_params("cheetah", **v) for v in variants])
+    states = jax.jit(jax.vmap(env.reset_from_draw))(np.asarray(draws), np.zeros((len(draws), 9)), p)
+    assert_close_scaled(np.asarray(states.pipeline_state.qpos), np.asarray(want_q), 2e-3, "settled qpos")
+    assert_close_scaled(np.asarray(states.pipeline_state.qvel), np.asarray(want_v), 2e-3, "settled qvel")
+    assert_close_scaled(np.asarray(states.obs), np.asarray(want_obs), 2e-3, "settled obs")
+    assert not np.asarray(states.pipeline_state.time).any()
+
+
+def test_cheetah_long_random_rollouts_stay_finite():
+    """A full episode of uniform random actions for each of the paper's 12 cheetah imitators."""
+    env = envs.make("cheetah")
+    p = envs.stack([envs.physics_params("cheetah", **v) for v in PAPER_CHEETAHS])
+    n = len(PAPER_CHEETAHS)
+    qpos, qvel = cheetah_states(n, seed=7)
+    step = jax.jit(jax.vmap(env.step))
+    states = jax.jit(jax.vmap(env.reset_to))(qpos, qvel, p)
+    actions = np.random.default_rng(8).uniform(-1, 1, (env.episode_length, n, 6)).astype(np.float32)
+    for a in actions:
+        states = step(states, a, p)
+    leaves = jax.tree_util.tree_leaves(states)
+    assert all(np.isfinite(np.asarray(x)).all() for x in leaves if jnp.issubdtype(x.dtype, jnp.floating))
