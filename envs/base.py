@@ -433,7 +433,8 @@ class DmControlEnv(Env):
         data = mjx.step(m, data.replace(ctrl=jnp.asarray(action, data.ctrl.dtype)))
         data = self._task.refresh(m, data)
         obs, reward, metrics = self._task.observe(m, data)
-        return state.replace(pipeline_state=data, obs=obs, reward=reward, metrics=metrics)
+        # Keep metrics that wrappers put in (brax's EpisodeWrapper adds its own): same pytree in and out.
+        return state.replace(pipeline_state=data, obs=obs, reward=reward, metrics={**state.metrics, **metrics})
 
     # -- internals ----------------------------------------------------------------------------
 

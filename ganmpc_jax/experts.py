@@ -32,8 +32,8 @@ EXPERT_SETTINGS: dict[str, dict[str, Any]] = {
                      grad_updates_per_step=8, learning_rate=1e-3, discounting=0.99, hidden=(256, 256)),
     "pendulum": dict(algo="sac", num_timesteps=3_000_000, action_repeat=4, num_envs=128, batch_size=256,
                      grad_updates_per_step=16, learning_rate=1e-3, discounting=0.99, hidden=(256, 256)),
-    "cheetah": dict(algo="sac", num_timesteps=4_000_000, action_repeat=1, num_envs=128, batch_size=512,
-                    grad_updates_per_step=16, learning_rate=1e-3, discounting=0.99, hidden=(256, 256)),
+    "cheetah": dict(algo="sac", num_timesteps=3_000_000, action_repeat=1, num_envs=256, batch_size=512,
+                    grad_updates_per_step=32, learning_rate=1e-3, discounting=0.99, hidden=(256, 256)),
 }
 
 
@@ -148,7 +148,7 @@ def _make_policy(config, params):
 
 
 def train(task: str, *, seed: int = 0, progress_fn: Callable[[int, dict], None] | None = None,
-          num_evals: int = 8, **overrides) -> tuple[Expert, dict]:
+          num_evals: int = 5, **overrides) -> tuple[Expert, dict]:
     """Trains a demonstrator on ``envs.make(task)`` (default physics).
 
     Args:
@@ -189,7 +189,8 @@ def train(task: str, *, seed: int = 0, progress_fn: Callable[[int, dict], None] 
 
             factory = functools.partial(sac_networks.make_sac_networks, hidden_layer_sizes=tuple(s["hidden"]))
             _, params, _ = sac.train(**common, grad_updates_per_step=int(s["grad_updates_per_step"]),
-                                     max_replay_size=min(int(s["num_timesteps"]), 1_000_000),
+                                     # A buffer that never fills: brax's SAC copies a full buffer on insert.
+                                     max_replay_size=int(s["num_timesteps"]) // int(s["action_repeat"]),
                                      min_replay_size=min(8192, int(s["num_timesteps"]) // 10),
                                      network_factory=factory)
         elif s["algo"] == "ppo":
