@@ -1,0 +1,101 @@
+"""The demonstration format: round trip, validation, and clear errors for missing or corrupt files;
+the shipped demonstrations (when present) are real transitions of their task."""
+
+import json
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from ganmpc_jax import demos, envs
+
+
+def _arrays(n=3, t=5, o=3, m=1, nq=1, nv=1, seed=0):
+    r = np.random.default_rng(seed)
+    return dict(obs=r.normal(size=(n, t + 1, o)), actions=r.uniform(-1, 1, (n, t, m)),
+                rewards=r.uniform(0, 1, (n, t)), qpos=r.normal(size=(n, t + 1, nq)),
+                qvel=r.normal(size=(n, t + 1, nv)))
+
+
+def test_round_trip_and_metadata(tmp_path):
+    a = _arrays()
+    path = demos.save(tmp_path / "x.npz", a, dict(task="pendulum", algorithm="test"))
+    d = demos.load(path=path)
+    assert d.obs.dtype == np.float32 and d.obs.shape == (3, 6, 3)
+    np.testing.assert_allclose(d.actions, a["actions"], rtol=1e-6)
+    np.testing.assert_allclose(d.returns, a["rewards"].sum(1), rtol=1e-5)
+    assert d.metadata["num_demos"] == 3 and d.metadata["num_steps"] == 5
+    cut = d.take(2, 3)
+    assert cut.obs.shape == (2, 4, 3) and cut.actions.shape == (2, 3, 1) and cut.qvel.shape == (2, 4, 1)
+    with pytest.raises(ValueError, match="num_steps"):
+        d.take(1, 6)
+
+
+def test_missing_file_names_the_path_and_the_fix(tmp_path):
+    with pytest.raises(demos.DemoError, match="not found.*ganmpc-jax demos --task cheetah"):
+        demos.load("cheetah", tmp_path / "cheetah.npz")
+
+
+def test_corrupt_file_is_caught_by_the_checksum(tmp_path):
+    path = demos.save(tmp_path / "x.npz", _arrays(), dict(task="pendulum"))
+    raw = bytearray(path.read_bytes())
+    raw[len(raw) // 2] ^= 0xFF
+    path.write_bytes(bytes(raw))
+    with pytest.raises(demos.DemoError, match="corrupt demo file.*sha256"):
+        demos.load(path=path)
+
+
+def test_corrupt_sidecar_and_wrong_task(tmp_path):
+    path = demos.save(tmp_path / "x.npz", _arrays(), dict(task="pendulum"))
+    with pytest.raises(demos.DemoError, match="holds demonstrations of task 'pendulum'"):
+        demos.load("cartpole", path)
+    path.with_suffix(".json").write_text("{not json")
+    with pytest.raises(demos.DemoError, match="corrupt metadata"):
+        demos.load(path=path)
+
+
+@pytest.mark.parametrize("field, bad, needle", [
+    ("actions", lambda a: a[:, :-1], "actions"),
+    ("obs", lambda a: a[0], "'obs' must have 3 dimensions"),
+    ("rewards", lambda a: np.where(np.arange(a.size).reshape(a.shape) == 0, np.nan, a), "NaN"),
+    ("actions", lambda a: a * 3, r"\[-1, 1\]"),
+])
+def test_bad_arrays_are_refused_before_writing(tmp_path, field, bad, needle):
+    a = _arrays()
+    a[field] = bad(a[field])
+    with pytest.raises(demos.DemoError, match=needle):
+        demos.save(tmp_path / "x.npz", a, {})
+    assert not (tmp_path / "x.npz").exists()
+
+
+SHIPPED = [t for t in envs.TASKS if demos.default_path(t).is_file()]
+
+
+@pytest.mark.skipif(not SHIPPED, reason="no demonstrations shipped yet")
+@pytest.mark.parametrize("task", SHIPPED)
+def test_shipped_demos_are_real_transitions(task):
+    """From recorded qpos/qvel, the recorded action gives the recorded reward and next state."""
+    d = demos.load(task)
+    assert d.num_demos >= 50 and d.num_steps == 1000
+    env = envs.make(task)
+    r = np.random.default_rng(0)
+    i = r.integers(0, d.num_demos, 16)
+    t = r.integers(0, d.num_steps, 16)
+
+    def one(qpos, qvel, action):
+        nxt = env.step(env.reset_to(qpos, qvel), action)
+        return nxt.pipeline_state.qpos, nxt.pipeline_state.qvel, nxt.obs, nxt.reward
+
+    qpos, qvel, obs, rew = jax.jit(jax.vmap(one))(d.qpos[i, t], d.qvel[i, t], d.actions[i, t])
+    tol = 2e-3 if task == "cheetah" else 1e-4
+    np.testing.assert_allclose(np.asarray(obs), d.obs[i, t + 1], atol=tol * 10, rtol=tol)
+    np.testing.assert_allclose(np.asarray(rew), d.rewards[i, t], atol=tol * 10)
+    np.testing.assert_allclose(np.asarray(qpos), d.qpos[i, t + 1], atol=tol * 10, rtol=tol)
+    # The recorded observation is the env's observation of the recorded physics state.
+    o = jax.jit(jax.vmap(lambda q, v: env.reset_to(q, v).obs))(d.qpos[i, t], d.qvel[i, t])
+    np.testing.assert_allclose(np.asarray(o), d.obs[i, t], atol=1e-5)
+    meta = d.metadata
+    for key in ("task", "physics", "algorithm", "seed", "training_steps", "returns", "versions"):
+        assert key in meta, key
+    assert json.dumps(meta)
