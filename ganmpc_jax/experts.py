@@ -287,3 +287,13 @@ def record(env, policy: Callable[[jax.Array], jax.Array], *, num_episodes: int, 
     keys = jax.random.split(jax.random.PRNGKey(seed), num_episodes)
     out = jax.jit(jax.vmap(episode))(keys)
     return {k: np.asarray(v, np.float32) for k, v in out.items()}
+
+
+def feedback_policy(env) -> Callable[[jax.Array], jax.Array]:
+    """A fixed smooth feedback policy, ``tanh(sum(g * obs))``: a temporary stand-in demonstrator.
+
+    It is no expert (it earns little reward); it gives real transitions of the task for tests and
+    timings before trained demonstrators exist. Anything recorded with it says so in its metadata.
+    """
+    gain = jnp.linspace(0.5, 1.5, env.observation_size)
+    return lambda obs: jnp.tanh(jnp.sum(gain * obs) * jnp.ones(env.action_size))

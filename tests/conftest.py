@@ -21,14 +21,11 @@ def record_test_demos(path, task="pendulum", num_episodes=4, num_steps=40, seed=
 
     Tests of the training machinery need real transitions of the task, not a good demonstrator.
     """
-    import jax.numpy as jnp
-
     from ganmpc_jax import demos, envs, experts
 
     env = envs.make(task)
-    gain = jnp.linspace(0.5, 1.5, env.observation_size)
-    policy = lambda obs: jnp.tanh(jnp.sum(gain * obs) * jnp.ones(env.action_size))  # noqa: E731
-    arrays = experts.record(env, policy, num_episodes=num_episodes, seed=seed, num_steps=num_steps)
+    arrays = experts.record(env, experts.feedback_policy(env), num_episodes=num_episodes, seed=seed,
+                            num_steps=num_steps)
     return demos.save(path, arrays, dict(task=task, physics={}, algorithm="fixed-feedback-test-policy", seed=seed))
 
 
