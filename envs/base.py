@@ -397,10 +397,16 @@ class DmControlEnv(Env):
             return self._state(m, self._set_state(qpos, qvel))
         if m.opt.integrator != mjx.IntegratorType.EULER:
             raise NotImplementedError("settling is implemented for Euler-integrated tasks only")
-        stale = mjx.forward(m, self._data0)  # dynamics at the reset pose, zero control
-        drawn = stale.replace(qpos=jnp.asarray(qpos, stale.qpos.dtype), qvel=jnp.asarray(qvel, stale.qvel.dtype))
-        data = mjx.euler(m, drawn)
-        data = jax.lax.fori_loop(0, self._task.settle_steps - 1, lambda _, d: mjx.step(m, d), data)
+        drawn = self._set_state(qpos, qvel)
+
+        def settle(i, d):
+            # mjx.step is euler(forward(d)). dm_control's first step computes the dynamics at
+            # the reset pose (data0) but integrates from the drawn state; one loop body for
+            # both keeps the compile to one step.
+            source = jax.tree_util.tree_map(lambda a, b: jnp.where(i == 0, a, b), self._data0, d)
+            return mjx.euler(m, mjx.forward(m, source).replace(qpos=d.qpos, qvel=d.qvel))
+
+        data = jax.lax.fori_loop(0, self._task.settle_steps, settle, drawn)
         return self._state(m, data.replace(time=jnp.zeros_like(data.time)))
 
     def reset_to(self, qpos: jax.Array, qvel: jax.Array, physics: PhysicsParams | None = None) -> State:

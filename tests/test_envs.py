@@ -25,6 +25,7 @@ from ganmpc_jax import envs
 
 DM_NAMES = {"cartpole": ("cartpole", "balance"), "pendulum": ("pendulum", "swingup"), "cheetah": ("cheetah", "run")}
 N_STATES = 100
+BATCH = {"pendulum": 30, "cartpole": 30, "cheetah": 12}  # the one compiled batch size per task
 PARITY_VARIANTS = {  # default physics and >= 2 variants each; varied keywords span the paper's range
     "pendulum": [{}, {"pole_mass": 2.0}, {"pole_mass": 4.0}],
     "cartpole": [{}, {"pole_mass": 2.0, "cart_mass": 0.5}, {"pole_mass": 4.0, "cart_mass": 3.0, "cart_size": 2.0}],
@@ -103,12 +104,22 @@ def repeat(physics, n):
 
 
 def parity(task, variants, qpos, qvel, actions):
-    """Ours and dm_control's one-step results for every variant; arrays (V * B, ...)."""
+    """Ours and dm_control's one-step results for every variant; arrays (V * B, ...).
+
+    Ours runs in calls of ``BATCH[task]`` states, the batch shape that the other tests reuse.
+    """
     env, _, reset_to, step = compiled(task)
     n = len(variants)
     tile = lambda x: np.tile(x, (n,) + (1,) * (x.ndim - 1))
     p = repeat(envs.stack([envs.physics_params(task, **v) for v in variants]), len(qpos))
-    ours = step(reset_to(tile(qpos), tile(qvel), p), tile(actions), p)
+    args = (tile(qpos), tile(qvel), tile(actions), p)
+    chunk = BATCH[task]
+    assert (n * len(qpos)) % chunk == 0
+    parts = []
+    for i in range(0, n * len(qpos), chunk):
+        q, v, a, pc = jax.tree_util.tree_map(lambda x: x[i:i + chunk], args)
+        parts.append(step(reset_to(q, v, pc), a, pc))
+    ours = jax.tree_util.tree_map(lambda *xs: jnp.concatenate(xs), *parts)
     ref = [dm_one_steps(dm_variant(task, **v), qpos, qvel, actions) for v in variants]
     ref = {k: np.concatenate([r[k] for r in ref]) for k in ref[0]}
     got = {
@@ -263,10 +274,12 @@ def test_cartpole_parity():
 
 @pytest.mark.parametrize("task", ["pendulum", "cartpole"])
 def test_reset_distribution(task):
-    """Initial states drawn in dm_control's ranges; 256 draws in one compile."""
+    """Initial states drawn in dm_control's ranges (270 draws)."""
     env, reset, _, _ = compiled(task)
-    n = len(PARITY_VARIANTS[task]) * N_STATES  # the shared compiled batch
-    states = reset(jax.random.split(jax.random.key(1), n), repeat(envs.stack([env.physics]), n))
+    b = BATCH[task]  # the shared compiled batch, 9 calls
+    p = repeat(envs.stack([env.physics]), b)
+    keys = jax.random.split(jax.random.key(1), 9 * b).reshape(9, b)
+    states = jax.tree_util.tree_map(lambda *xs: jnp.concatenate(xs), *[reset(k, p) for k in keys])
     qpos, qvel = np.asarray(states.pipeline_state.qpos), np.asarray(states.pipeline_state.qvel)
     if task == "pendulum":
         assert qpos.min() >= -np.pi and qpos.max() < np.pi and qpos.std() > 1.5
@@ -300,7 +313,8 @@ def test_vmap_over_variants_equals_separate_envs(task):
     """
     env, reset, _, step = compiled(task)
     variants = PARITY_VARIANTS[task]
-    n, b = len(variants), N_STATES
+    n = len(variants)
+    b = BATCH[task] // n
     keys = jax.random.split(jax.random.key(2), n * b)
     p = repeat(envs.stack([envs.physics_params(task, **v) for v in variants]), b)
     states = reset(keys, p)
@@ -317,10 +331,11 @@ def test_vmap_over_variants_equals_separate_envs(task):
 
 @pytest.mark.parametrize("task", ["pendulum", "cartpole"])
 def test_long_random_rollouts_stay_finite(task):
-    """A full episode of uniform random actions for 100 seeds of each parity variant."""
+    """A full episode of uniform random actions for 10 seeds of each parity variant."""
     env, reset, _, step = compiled(task)
     variants = PARITY_VARIANTS[task]
-    n, b = len(variants), N_STATES
+    n = len(variants)
+    b = BATCH[task] // n
     p = repeat(envs.stack([envs.physics_params(task, **v) for v in variants]), b)
     states = reset(jax.random.split(jax.random.key(4), n * b), p)
     actions = np.random.default_rng(5).uniform(-1, 1, (env.episode_length, n * b, env.action_size)).astype(np.float32)
@@ -372,41 +387,43 @@ def test_cheetah_parity():
     assert np.abs(got["qvel"][N_STATES:2 * N_STATES] - got["qvel"][:N_STATES]).max() > 1e-2
 
 
-def test_cheetah_reset_matches_dm_control_settling():
-    """From dm_control's own joint draw, our 200-step settling reaches dm_control's initial state."""
+@functools.cache
+def settled_paper_cheetahs():
+    """Ours and dm_control's initial states of the paper's 12 cheetahs, from dm_control's draws."""
     env = envs.make("cheetah")
     limited = env.mj_model.jnt_limited == 1
     lower, upper = env.mj_model.jnt_range[limited].T
-    variants = PAPER_CHEETAHS[::4] + [CHEETAH_VARIANTS[1]]  # 3 torso masses x ankles, plus one more
-    seeds = list(range(10, 10 + len(variants)))
-    draws, want_q, want_v, want_obs = [], [], [], []
-    for seed, v in zip(seeds, variants):
+    draws, want = [], {"qpos": [], "qvel": [], "obs": []}
+    for seed, v in enumerate(PAPER_CHEETAHS, start=10):
         q = env.mj_model.qpos0.copy()
         q[limited] = np.random.RandomState(seed).uniform(lower, upper)  # dm_control's first draw
         draws.append(q)
         dm = dm_variant("cheetah", seed=seed, **v)  # its reset settles from that draw
-        want_q.append(dm.physics.data.qpos.copy())
-        want_v.append(dm.physics.data.qvel.copy())
-        want_obs.append(np.concatenate([np.ravel(x) for x in dm.task.get_observation(dm.physics).values()]))
         assert dm.physics.data.time == 0.0
-    p = envs.stack([envs.physics_params("cheetah", **v) for v in variants])
-    states = jax.jit(jax.vmap(env.reset_from_draw))(np.asarray(draws), np.zeros((len(draws), 9)), p)
-    assert_close_scaled(np.asarray(states.pipeline_state.qpos), np.asarray(want_q), 2e-3, "settled qpos")
-    assert_close_scaled(np.asarray(states.pipeline_state.qvel), np.asarray(want_v), 2e-3, "settled qvel")
-    assert_close_scaled(np.asarray(states.obs), np.asarray(want_obs), 2e-3, "settled obs")
+        want["qpos"].append(dm.physics.data.qpos.copy())
+        want["qvel"].append(dm.physics.data.qvel.copy())
+        want["obs"].append(np.concatenate([np.ravel(x) for x in dm.task.get_observation(dm.physics).values()]))
+    p = envs.stack([envs.physics_params("cheetah", **v) for v in PAPER_CHEETAHS])
+    states = jax.jit(jax.vmap(env.reset_from_draw))(np.asarray(draws), np.zeros((len(draws), env.mj_model.nv)), p)
+    return states, p, {k: np.asarray(x) for k, x in want.items()}
+
+
+def test_cheetah_reset_matches_dm_control_settling():
+    """From dm_control's own joint draw, our 200-step settling reaches dm_control's initial state."""
+    states, _, want = settled_paper_cheetahs()
+    assert_close_scaled(np.asarray(states.pipeline_state.qpos), want["qpos"], 2e-3, "settled qpos")
+    assert_close_scaled(np.asarray(states.pipeline_state.qvel), want["qvel"], 2e-3, "settled qvel")
+    assert_close_scaled(np.asarray(states.obs), want["obs"], 2e-3, "settled obs")
     assert not np.asarray(states.pipeline_state.time).any()
 
 
 def test_cheetah_long_random_rollouts_stay_finite():
     """A full episode of uniform random actions for each of the paper's 12 cheetah imitators."""
-    env = envs.make("cheetah")
-    p = envs.stack([envs.physics_params("cheetah", **v) for v in PAPER_CHEETAHS])
-    n = len(PAPER_CHEETAHS)
-    qpos, qvel = cheetah_states(n, seed=7)
-    step = jax.jit(jax.vmap(env.step))
-    states = jax.jit(jax.vmap(env.reset_to))(qpos, qvel, p)
-    actions = np.random.default_rng(8).uniform(-1, 1, (env.episode_length, n, 6)).astype(np.float32)
-    for a in actions:
+    env, _, _, step = compiled("cheetah")
+    states, p, _ = settled_paper_cheetahs()
+    actions = np.random.default_rng(8).uniform(-1, 1, (env.episode_length, len(PAPER_CHEETAHS), 6)).astype(np.float32)
+    for a in actions:  # the batch shape of the parity test: no new compile
         states = step(states, a, p)
     leaves = jax.tree_util.tree_leaves(states)
     assert all(np.isfinite(np.asarray(x)).all() for x in leaves if jnp.issubdtype(x.dtype, jnp.floating))
+    assert np.abs(np.asarray(states.pipeline_state.qpos[:, 0])).max() > 0.1  # it moved
