@@ -32,8 +32,8 @@ EXPERT_SETTINGS: dict[str, dict[str, Any]] = {
                      grad_updates_per_step=8, learning_rate=1e-3, discounting=0.99, hidden=(256, 256)),
     "pendulum": dict(algo="sac", num_timesteps=3_000_000, action_repeat=4, num_envs=128, batch_size=256,
                      grad_updates_per_step=16, learning_rate=1e-3, discounting=0.99, hidden=(256, 256)),
-    "cheetah": dict(algo="sac", num_timesteps=3_000_000, action_repeat=1, num_envs=256, batch_size=512,
-                    grad_updates_per_step=32, learning_rate=1e-3, discounting=0.99, hidden=(256, 256)),
+    "cheetah": dict(algo="sac", num_timesteps=3_000_000, action_repeat=1, num_envs=512, batch_size=512,
+                    grad_updates_per_step=64, learning_rate=1e-3, discounting=0.99, hidden=(256, 256)),
 }
 
 
