@@ -3,7 +3,8 @@
 
 For each task and batch size ``B``: one jitted ``lax.scan`` of ``T`` steps of
 ``jax.vmap(env.step)`` over ``B`` states whose physics is a traced, stacked `PhysicsParams` (the
-way variants are run), uniform random actions. Compile time (lower + compile) is reported
+way variants are run), uniform random actions, from the model's reference pose ``qpos0`` (the
+cheetah's settling reset is not timed). Compile time (lower + compile) is reported
 separately from the run, which is the best of ``--repeats`` timed calls. The baseline is
 dm_control's own ``env.step`` (C MuJoCo, one thread), measured in the same run.
 
@@ -64,9 +65,10 @@ def make_rollout(env: envs.DmControlEnv):
 def bench_mjx(task: str, batch: int, steps: int, repeats: int, seed: int, options: dict) -> dict:
     env = envs.make(task, **options)
     physics = envs.stack([env.physics] * batch)
-    key_reset, key_act = jax.random.split(jax.random.key(seed))
-    states = jax.jit(jax.vmap(env.reset))(jax.random.split(key_reset, batch), physics)
-    actions = jax.random.uniform(key_act, (steps, batch, env.action_size), minval=-1.0, maxval=1.0)
+    # Start from the model's reference pose: reset's settling (200 cheetah steps) is not timed.
+    qpos0 = np.tile(env.mj_model.qpos0, (batch, 1))
+    states = jax.jit(jax.vmap(env.reset_to))(qpos0, np.zeros((batch, env.mj_model.nv)), physics)
+    actions = jax.random.uniform(jax.random.key(seed), (steps, batch, env.action_size), minval=-1.0, maxval=1.0)
     jax.block_until_ready((states, actions))
 
     t0 = time.perf_counter()

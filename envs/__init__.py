@@ -1,5 +1,6 @@
 """MJX versions of three DeepMind Control Suite tasks, with imitator physics.
 
+>>> import jax, jax.numpy as jnp
 >>> from ganmpc_jax import envs
 >>> env = envs.make("pendulum", pole_mass=3.0)
 >>> state = env.reset(jax.random.key(0))

@@ -166,6 +166,18 @@ def test_tasks_and_api():
         assert s0.obs.shape == (env.observation_size,)
 
 
+def test_brax_training_wrappers_accept_env():
+    """brax's own training wrappers (vmap, episode limit, auto-reset) trace our env unchanged."""
+    from brax.envs.wrappers import training
+
+    env = envs.make("pendulum")
+    wrapped = training.wrap(env, episode_length=env.episode_length)
+    s0 = jax.eval_shape(wrapped.reset, jax.random.split(jax.random.PRNGKey(0), 4))  # brax uses raw keys
+    s1 = jax.eval_shape(wrapped.step, s0, jnp.zeros((4, env.action_size)))
+    assert s1.obs.shape == (4, env.observation_size) and s1.reward.shape == (4,)
+    assert jax.tree_util.tree_structure(s0) == jax.tree_util.tree_structure(s1)
+
+
 def test_physics_params_match_dm_control_edit():
     """The fields we put are exactly those of dm_control's model after the same edit + mj_setConst."""
     cases = {
