@@ -155,16 +155,38 @@ def _nl_problem(seed: int = 2):
 
 
 BOUND = 0.8
+ITERS = 30
 # Newton iterations (exact Hessians) for a tight solve; the gradient pass is the same either way.
 _TIGHT = dict(grad_tol=1e-11, cost_tol=0.0, hessian="exact")
+# Every solve of the nonlinear problem below shares these few compiled programs.
 
 
-@functools.partial(jax.jit, static_argnames=("bounded", "num_iterations", "gradient"))
-def _nl_solve(x0, cp, dp, us_init, *, bounded: bool, num_iterations: int = 30, gradient: str = "implicit"):
-    bounds = dict(u_min=-BOUND, u_max=BOUND) if bounded else {}
+def _bounds(bounded: bool):
+    lo = jnp.full((TT, MM), -BOUND)
+    return (lo, -lo) if bounded else (None, None)
+
+
+def _solve_nl(x0, cp, dp, us_init, lo, hi, *, gradient: str = "implicit", **kw):
+    opts = dict(_TIGHT, **kw)
     return mpc.ilqr(
-        _nl_cost, _nl_dynamics, x0, us_init, cp, dp, num_iterations=num_iterations, gradient=gradient, **bounds, **_TIGHT
+        _nl_cost, _nl_dynamics, x0, us_init, cp, dp, num_iterations=ITERS, u_min=lo, u_max=hi, gradient=gradient, **opts
     )
+
+
+_nl_solve = jax.jit(_solve_nl, static_argnames=("gradient", "hessian", "grad_tol"))
+
+
+def _loss(res: mpc.ILQRResult, weights):
+    wx, wu = weights
+    return jnp.sum(wx * res.xs) + jnp.sum(wu * res.us) + 0.7 * res.cost
+
+
+def _loss_of(theta, weights, *, gradient: str = "implicit"):
+    x0, cp, dp, lo, hi = theta
+    return _loss(_solve_nl(x0, cp, dp, jnp.zeros((TT, MM)), lo, hi, gradient=gradient), weights)
+
+
+_grad_loss = jax.jit(jax.grad(_loss_of), static_argnames=("gradient",))
 
 
 def _shooting_cost(u_flat, x0, cp, dp):
@@ -177,7 +199,7 @@ _shooting_value_and_grad = jax.jit(jax.value_and_grad(_shooting_cost))
 
 def test_box_constrained_matches_lbfgsb_and_kkt():
     x0, cp, dp = _nl_problem()
-    res = _nl_solve(x0, cp, dp, jnp.zeros((TT, MM)), bounded=True)
+    res = _nl_solve(x0, cp, dp, jnp.zeros((TT, MM)), *_bounds(True))
     assert bool(res.converged)
     assert int(res.active.sum()) >= 2, "the test needs bounds active at the optimum"
 
@@ -199,15 +221,10 @@ def test_box_constrained_matches_lbfgsb_and_kkt():
     assert np.all(np.abs(us) <= BOUND)
     assert float(res.grad_norm) < 1e-9
 
-    # Plain iLQR (Gauss-Newton) reaches the same point, more slowly.
-    gn = mpc.ilqr(_nl_cost, _nl_dynamics, x0, jnp.zeros((TT, MM)), cp, dp, num_iterations=40, u_min=-BOUND, u_max=BOUND)
+    # Plain iLQR (Gauss-Newton, the default) reaches the same point, more slowly.
+    gn = _nl_solve(x0, cp, dp, jnp.zeros((TT, MM)), *_bounds(True), hessian="gauss_newton", grad_tol=1e-6)
     np.testing.assert_allclose(gn.us, res.us, atol=1e-4)
     np.testing.assert_array_equal(gn.active, res.active)
-
-
-def _loss(res: mpc.ILQRResult, weights):
-    wx, wu = weights
-    return jnp.sum(wx * res.xs) + jnp.sum(wu * res.us) + 0.7 * res.cost
 
 
 def _central_fd(f, tree, eps=1e-6):
@@ -234,52 +251,37 @@ def _assert_tree_close(got, want, rtol):
         assert np.max(np.abs(g - w)) <= rtol * scale, (g, w)
 
 
+def _weights():
+    rng = np.random.default_rng(5)
+    return (jnp.asarray(rng.standard_normal((TT + 1, NN))), jnp.asarray(rng.standard_normal((TT, MM))))
+
+
 @pytest.mark.parametrize("bounded", [False, True], ids=["unbounded", "active-bounds"])
 def test_implicit_gradients_match_finite_differences(bounded):
+    """d loss / d (x0, cost params, dynamics params[, bounds]) against central differences."""
     x0, cp, dp = _nl_problem()
-    rng = np.random.default_rng(5)
-    weights = (jnp.asarray(rng.standard_normal((TT + 1, NN))), jnp.asarray(rng.standard_normal((TT, MM))))
+    lo, hi = _bounds(bounded)
+    weights = _weights()
     us0 = jnp.zeros((TT, MM))
-
-    def f(theta):
-        x0_, cp_, dp_ = theta
-        return _loss(_nl_solve(x0_, cp_, dp_, us0, bounded=bounded), weights)
-
-    theta = (x0, cp, dp)
-    res = _nl_solve(x0, cp, dp, us0, bounded=bounded)
+    res = _nl_solve(x0, cp, dp, us0, lo, hi)
     assert bool(res.converged) and float(res.grad_norm) < 1e-10
     if bounded:
-        assert int(res.active.sum()) >= 2
-    grads = jax.jit(jax.grad(f))(theta)
-    fd = _central_fd(f, theta)
-    _assert_tree_close(grads, fd, rtol=1e-5)
+        assert 2 <= int(res.active.sum()) < TT * MM
 
+    def f(theta):
+        return _loss(_nl_solve(*theta[:3], us0, *theta[3:]), weights)
 
-def test_gradient_with_respect_to_bounds():
-    x0, cp, dp = _nl_problem()
-    us0 = jnp.zeros((TT, MM))
-    w = jnp.asarray(np.random.default_rng(6).standard_normal((TT, MM)))
-
-    def f(hi):
-        res = mpc.ilqr(_nl_cost, _nl_dynamics, x0, us0, cp, dp, num_iterations=30, u_min=-BOUND, u_max=hi, **_TIGHT)
-        return jnp.sum(w * res.us) + res.cost
-
-    hi = jnp.full((TT, MM), BOUND)
-    g = jax.jit(jax.grad(f))(hi)
-    fd = _central_fd(jax.jit(f), hi)
-    _assert_tree_close(g, fd, rtol=1e-5)
+    theta = (x0, cp, dp, lo, hi)
+    grads = _grad_loss(theta, weights)
+    _assert_tree_close(grads, _central_fd(f, theta), rtol=1e-5)
 
 
 def test_unrolled_gradient_agrees_with_implicit():
     x0, cp, dp = _nl_problem()
-    us0 = jnp.zeros((TT, MM))
-
-    def f(cp_, gradient):
-        res = _nl_solve(x0, cp_, dp, us0, bounded=True, num_iterations=12, gradient=gradient)
-        return jnp.sum(res.xs[-1] ** 2) + res.cost
-
-    g_imp = jax.grad(f)(cp, "implicit")
-    g_unr = jax.grad(f)(cp, "unrolled")
+    theta = (x0, cp, dp, *_bounds(True))
+    weights = _weights()
+    g_imp = _grad_loss(theta, weights)
+    g_unr = _grad_loss(theta, weights, gradient="unrolled")
     _assert_tree_close(g_imp, g_unr, rtol=1e-6)
 
 
@@ -293,11 +295,13 @@ def test_vmap_equals_loop_and_nested_vmap():
     x0s = jnp.asarray(rng.standard_normal((2, 3, NN)))
     goals = jnp.asarray(rng.standard_normal((2, 3, NN)))
     us0 = jnp.zeros((TT, MM))
+    lo, hi = _bounds(True)
 
     def solve(x0_, goal):
-        return _nl_solve(x0_, dict(cp, goal=goal), dp, us0, bounded=True, num_iterations=8)
+        return _nl_solve(x0_, dict(cp, goal=goal), dp, us0, lo, hi)
 
     batched = jax.jit(jax.vmap(jax.vmap(solve)))(x0s, goals)
+    assert batched.us.shape == (2, 3, TT, MM)
     for i in range(2):
         for j in range(3):
             single = solve(x0s[i, j], goals[i, j])
@@ -313,7 +317,7 @@ def test_no_recompilation_on_second_call():
         return mpc.ilqr(_nl_cost, _nl_dynamics, x0, jnp.zeros((TT, MM)), cp, dp, num_iterations=3, u_min=-1.0, u_max=1.0)
 
     f = jax.jit(solve)
-    x0, cp, dp = _nl_problem()
+    x0, cp, dp = _nl_problem(0)
     f(x0, cp, dp)
     x1, cp1, dp1 = _nl_problem(1)
     f(x1, cp1, dp1)
@@ -321,25 +325,31 @@ def test_no_recompilation_on_second_call():
     assert f._cache_size() == 1
 
 
-def _grad_temp_bytes(num_iterations: int, gradient: str) -> int:
-    x0, cp, dp = _nl_problem()
+def _tiny_dynamics(x, u, t, p):
+    return jnp.array([x[0] + 0.1 * x[1], x[1] + 0.1 * jnp.sin(p * x[0]) + 0.1 * u[0]])
 
-    def f(cp_):
+
+def _tiny_cost(x, u, t, p):
+    return jnp.sum(x**2) + 0.1 * jnp.sum(u**2)
+
+
+def _grad_temp_bytes(num_iterations: int, gradient: str) -> int:
+    def f(p):
         res = mpc.ilqr(
-            _nl_cost, _nl_dynamics, x0, jnp.zeros((TT, MM)), cp_, dp, num_iterations=num_iterations,
+            _tiny_cost, _tiny_dynamics, jnp.ones(2), jnp.zeros((3, 1)), None, p, num_iterations=num_iterations,
             u_min=-1.0, u_max=1.0, gradient=gradient,
         )
         return res.cost + jnp.sum(res.xs)
 
-    compiled = jax.jit(jax.grad(f)).lower(cp).compile()
+    compiled = jax.jit(jax.grad(f)).lower(jnp.asarray(1.0)).compile()
     return int(compiled.memory_analysis().temp_size_in_bytes)
 
 
 def test_gradient_memory_does_not_grow_with_iterations():
-    implicit = [_grad_temp_bytes(k, "implicit") for k in (2, 40)]
+    implicit = [_grad_temp_bytes(k, "implicit") for k in (2, 50)]
     assert implicit[0] == implicit[1], implicit
-    unrolled = [_grad_temp_bytes(k, "unrolled") for k in (2, 40)]
-    assert unrolled[1] > unrolled[0], unrolled  # the check can tell the difference
+    # The measurement can tell: differentiating through the iterations stores every one of them.
+    assert _grad_temp_bytes(50, "unrolled") > 10 * implicit[1]
 
 
 # ------------------------------------------------------------------------------------------------

@@ -254,25 +254,32 @@ def _costate_gradient(lin: lqr.Linearization, quad: lqr.Quadratization, unroll: 
 # The forward iterations.
 
 
-def _bounded_retry(cond, body, init, max_steps: int, differentiable: bool):
-    """`while cond: body` for at most max_steps; a masked scan when it must be differentiable."""
-    if max_steps == 0:
-        return init
+def _retry(attempt, arg0, bump, max_retries: int, differentiable: bool):
+    """attempt(arg0), then attempt(bump(arg)) while the result is not `.ok`, at most 1 + max_retries calls.
+
+    `attempt` appears once in the program (a loop whose first pass is the first try), which halves
+    the compiled size of a backward pass with retries. Returns (the last arg, its result).
+    """
+    out_shape = jax.eval_shape(attempt, arg0)
+    dummy = jax.tree.map(lambda s: jnp.zeros(s.shape, s.dtype), out_shape)
+    init = (arg0, dummy, jnp.zeros((), jnp.int32))
+
+    def go(c):
+        _, out, i = c
+        return (i == 0) | (~out.ok & (i <= max_retries))
+
+    def body(c):
+        arg, _, i = c
+        arg = jax.tree.map(lambda a, b: jnp.where(i == 0, a, b), arg, bump(arg))
+        return arg, attempt(arg), i + 1
+
     if not differentiable:
-        def cond_(c):
-            return cond(c[0]) & (c[1] < max_steps)
-
-        def body_(c):
-            return body(c[0]), c[1] + 1
-
-        return jax.lax.while_loop(cond_, body_, (init, jnp.zeros((), jnp.int32)))[0]
-
-    def step(c, _):
-        new = body(c)
-        go = cond(c)
-        return jax.tree.map(lambda a, b: jnp.where(go, a, b), new, c), None
-
-    return jax.lax.scan(step, init, None, length=max_steps)[0]
+        arg, out, _ = jax.lax.while_loop(go, body, init)
+        return arg, out
+    # Reverse-mode autodiff needs a fixed trip count; lax.cond still runs only the taken branch.
+    step = lambda c, _: (jax.lax.cond(go(c), body, lambda c_: c_, c), None)
+    (arg, out, _), _ = jax.lax.scan(step, init, None, length=1 + max_retries)
+    return arg, out
 
 
 def _make_control_solve(opts: _Options, reg: jax.Array) -> lqr.ControlSolve:
@@ -329,14 +336,8 @@ def _iterate(problem: _Problem, opts: _Options, x0, cp, dp, lo, hi, it: _Iterate
     def attempt(reg):
         return lqr.backward_pass(it.lin, it.quad, _make_control_solve(opts, reg), data, costate=True, unroll=opts.unroll)
 
-    bw0 = attempt(it.reg)
-
-    def retry_body(c):
-        reg, _ = c
-        reg = jnp.clip(reg * opts.reg_factor, opts.reg_min, opts.reg_max)
-        return reg, attempt(reg)
-
-    reg, bw = _bounded_retry(lambda c: ~c[1].ok, retry_body, (it.reg, bw0), opts.max_retries, differentiable)
+    bump = lambda reg: jnp.clip(reg * opts.reg_factor, opts.reg_min, opts.reg_max)
+    reg, bw = _retry(attempt, it.reg, bump, opts.max_retries, differentiable)
 
     grad_norm = jnp.max(jnp.abs(_projected_gradient(it.us, bw.grad_u, lo, hi, opts.bounded)))
     at_optimum = grad_norm <= opts.grad_tol
@@ -501,13 +502,7 @@ def _solve_reduced_hessian(problem: _Problem, xs, us, lin, quad, free, rhs, dp, 
         rel_reg = jnp.asarray(_GRAD_REGS, us.dtype)[i]
         return lqr.backward_pass(lin, quad, control_solve_for(rel_reg), free, unroll=unroll)
 
-    def body(c):
-        i, _ = c
-        return i + 1, attempt(i + 1)
-
-    _, bw = jax.lax.while_loop(
-        lambda c: ~c[1].ok & (c[0] < len(_GRAD_REGS) - 1), body, (jnp.zeros((), jnp.int32), attempt(0))
-    )
+    _, bw = _retry(attempt, jnp.zeros((), jnp.int32), lambda i: i + 1, len(_GRAD_REGS) - 1, False)
     _, w = lqr.forward_pass(lin, bw.k, bw.gain, jnp.zeros_like(xs[0]), unroll=unroll)
     return jnp.where(free, w, 0.0)
 
