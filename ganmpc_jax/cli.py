@@ -346,6 +346,7 @@ def cmd_demos(args) -> int:
     meta = dict(task=args.task, physics={}, algorithm=expert.config["algo"], seed=args.seed,
                 expert_seed=expert.config["seed"], training_steps=expert.config["training_steps"],
                 action_repeat=expert.config["action_repeat"], versions=_versions(),
+                train_wall_s=expert.config.get("train_wall_s"), train_device=expert.config.get("device"),
                 device=str(jax.devices()[0].device_kind),
                 note="every control step recorded; the policy acts every action_repeat steps and holds its action")
     path = demos_lib.save(args.out or demos_lib.default_path(args.task), arrays, meta)

@@ -213,6 +213,14 @@ def train(task: str, *, seed: int = 0, progress_fn: Callable[[int, dict], None] 
     return Expert(task, params, config), dict(wall_s=wall, env_steps=int(s["num_timesteps"]), last_eval=last)
 
 
+SHIPPED_DIR = pathlib.Path(__file__).parent / "data" / "experts"
+
+
+def shipped_path(task: str) -> pathlib.Path:
+    """The folder of the demonstrator shipped for ``task`` (it may not exist for every task)."""
+    return SHIPPED_DIR / task
+
+
 def save(directory: str | pathlib.Path, expert: Expert) -> pathlib.Path:
     """Saves ``expert`` as an orbax checkpoint ``params/`` plus ``expert.json`` in ``directory``."""
     import orbax.checkpoint as ocp

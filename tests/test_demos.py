@@ -99,3 +99,32 @@ def test_shipped_demos_are_real_transitions(task):
     for key in ("task", "physics", "algorithm", "seed", "training_steps", "returns", "versions"):
         assert key in meta, key
     assert json.dumps(meta)
+
+
+SHIPPED_EXPERTS = [t for t in SHIPPED if (__import__("ganmpc_jax.experts").experts.shipped_path(t) / "expert.json").is_file()]
+
+
+@pytest.mark.skipif(not SHIPPED_EXPERTS, reason="no demonstrator shipped yet")
+@pytest.mark.parametrize("task", SHIPPED_EXPERTS)
+def test_shipped_expert_reproduces_a_recorded_return(task):
+    from ganmpc_jax import experts
+
+    d = demos.load(task)
+    expert = experts.load(experts.shipped_path(task))
+    env = envs.make(task)
+    policy, repeat = expert.policy(), expert.config["action_repeat"]
+
+    def episode(qpos, qvel):
+        def step(carry, t):
+            state, held, total = carry
+            action = jnp.where(t % repeat == 0, policy(state.obs), held)
+            state = env.step(state, action)
+            return (state, action, total + state.reward), None
+
+        init = (env.reset_to(qpos, qvel), jnp.zeros(env.action_size), jnp.float32(0))
+        return jax.lax.scan(step, init, jnp.arange(d.num_steps))[0][2]
+
+    total = float(jax.jit(episode)(d.qpos[0, 0], d.qvel[0, 0]))
+    assert abs(total - d.returns[0]) <= 0.01 * abs(d.returns[0]) + 1.0, (total, d.returns[0])
+    thresholds = {"cartpole": 990.0, "pendulum": 800.0, "cheetah": 800.0}
+    assert d.returns.mean() >= thresholds[task]
