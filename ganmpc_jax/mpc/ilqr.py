@@ -15,7 +15,8 @@ Notation
   lo, hi   control bounds (T, m), lo <= u <= hi; -inf / +inf where unbounded
   mu       Levenberg-Marquardt regularisation added to Q_uu
 
-Algorithm (one iteration; all iterations run in `lax.scan` with a fixed budget)
+Algorithm (one iteration; all iterations run in a loop with a fixed budget: `lax.scan`, or a
+`lax.while_loop` that ends early once every problem has converged, with the same result)
 -----------------------------------------------------------------------------------
   1. The dynamics Jacobians A_t, B_t (forward mode) and the exact gradient and Hessian of the cost
      (forward-over-reverse) at the current trajectory are carried from the previous iteration.
@@ -125,6 +126,9 @@ class _Options(NamedTuple):
     unroll: int | bool
     unrolled_gradient: bool
     exact_hessian: bool
+    concrete_time: bool
+    reverse_jacobian: bool
+    early_exit: bool
 
 
 class _Problem(NamedTuple):
@@ -173,28 +177,45 @@ def rollout(dynamics: DynamicsFn, x0: jax.Array, us: jax.Array, dynamics_params:
     return jnp.concatenate([xs, x_T[None]], axis=0)
 
 
-def trajectory_cost(cost: CostFn, xs: jax.Array, us: jax.Array, cost_params: Any) -> jax.Array:
+def _map_stages(fn, xs: jax.Array, us: jax.Array, concrete_time: bool):
+    """fn(x_t, u_t, t) for t = 0..T-1, stacked.
+
+    With concrete_time, a Python loop passes t as a constant: a cost written as
+    `jnp.where(t == T, terminal(x), stage(x, u))` then has its terminal branch (often an MLP) removed
+    from the stages by XLA, where `vmap` over a traced t would evaluate both branches at every step.
+    """
+    horizon = us.shape[0]
+    if not concrete_time:
+        return jax.vmap(fn)(xs[:horizon], us, jnp.arange(horizon, dtype=jnp.int32))
+    outs = [fn(xs[t], us[t], np.int32(t)) for t in range(horizon)]
+    return jax.tree.map(lambda *a: jnp.stack(a), *outs)
+
+
+def trajectory_cost(
+    cost: CostFn, xs: jax.Array, us: jax.Array, cost_params: Any, *, concrete_time: bool = False
+) -> jax.Array:
     """J = sum_t cost(x_t, u_t, t) + cost(x_T, 0, T).
 
     Args:
         cost: cost(x, u, t, cost_params) -> ().
         xs: (T+1, n); us: (T, m).
         cost_params: pytree passed to `cost`.
+        concrete_time: call the stages with constant t (see `ilqr`).
 
     Returns:
         () total cost.
     """
     horizon = us.shape[0]
-    ts = jnp.arange(horizon, dtype=jnp.int32)
-    stage = jax.vmap(cost, in_axes=(0, 0, 0, None))(xs[:-1], us, ts, cost_params)
+    stage = _map_stages(lambda x, u, t: cost(x, u, t, cost_params), xs, us, concrete_time)
     terminal = cost(xs[-1], jnp.zeros_like(us[0]), jnp.asarray(horizon, jnp.int32), cost_params)
     return jnp.sum(stage) + terminal
 
 
-def _linearize(dynamics: DynamicsFn, xs: jax.Array, us: jax.Array, dp: Any) -> lqr.Linearization:
+def _linearize(dynamics: DynamicsFn, xs: jax.Array, us: jax.Array, dp: Any, reverse: bool = False) -> lqr.Linearization:
     ts = jnp.arange(us.shape[0], dtype=jnp.int32)
-    # Forward mode: n + m tangents through one call, the natural choice for small n and m.
-    jac = jax.jacfwd(dynamics, argnums=(0, 1))
+    # Forward mode pushes n + m tangents and works through any JAX code (MJX's solver loops
+    # included); reverse mode pulls n cotangents, fewer, but cannot cross a while_loop.
+    jac = (jax.jacrev if reverse else jax.jacfwd)(dynamics, argnums=(0, 1))
     a, b = jax.vmap(jac, in_axes=(0, 0, 0, None))(xs[:-1], us, ts, dp)
     return lqr.Linearization(a=a, b=b)
 
@@ -222,12 +243,9 @@ def _terminal_derivatives(cost: CostFn, x: jax.Array, m: int, horizon: int, cp: 
     return hxx, gx
 
 
-def _quadratize(cost: CostFn, xs: jax.Array, us: jax.Array, cp: Any) -> lqr.Quadratization:
+def _quadratize(cost: CostFn, xs: jax.Array, us: jax.Array, cp: Any, concrete_time: bool) -> lqr.Quadratization:
     horizon, m = us.shape
-    ts = jnp.arange(horizon, dtype=jnp.int32)
-    hxx, hux, huu, gx, gu = jax.vmap(functools.partial(_stage_derivatives, cost), in_axes=(0, 0, 0, None))(
-        xs[:-1], us, ts, cp
-    )
+    hxx, hux, huu, gx, gu = _map_stages(lambda x, u, t: _stage_derivatives(cost, x, u, t, cp), xs, us, concrete_time)
     txx, tx = _terminal_derivatives(cost, xs[-1], m, horizon, cp)
     sym = lambda h: 0.5 * (h + jnp.swapaxes(h, -1, -2))
     return lqr.Quadratization(xx=sym(hxx), ux=hux, uu=sym(huu), x=gx, u=gu, txx=sym(txx), tx=tx)
@@ -347,7 +365,7 @@ def _iterate(problem: _Problem, opts: _Options, x0, cp, dp, lo, hi, it: _Iterate
     trial_xs, trial_us = jax.vmap(
         lambda a: _line_search_rollout(problem, opts, x0, it, bw.k, bw.gain, a, lo, hi, dp)
     )(alphas)
-    trial_cost = _safe_cost(jax.vmap(lambda xs, us: trajectory_cost(problem.cost, xs, us, cp))(trial_xs, trial_us))
+    trial_cost = _safe_cost(jax.vmap(lambda xs, us: trajectory_cost(problem.cost, xs, us, cp, concrete_time=opts.concrete_time))(trial_xs, trial_us))
     expected = alphas * bw.expected[0] + alphas**2 * bw.expected[1]  # predicted change (<= 0)
     decrease = it.cost - trial_cost
     good = bw.ok & (trial_cost < it.cost) & (decrease >= -opts.armijo * expected)
@@ -362,8 +380,8 @@ def _iterate(problem: _Problem, opts: _Options, x0, cp, dp, lo, hi, it: _Iterate
 
     new_xs, new_us, new_cost = trial_xs[best], trial_us[best], trial_cost[best]
     # Linearise the candidate; its derivatives are the next iteration's model.
-    new_lin = _linearize(problem.dynamics, new_xs, new_us, dp)
-    new_quad = _quadratize(problem.cost, new_xs, new_us, cp)
+    new_lin = _linearize(problem.dynamics, new_xs, new_us, dp, opts.reverse_jacobian)
+    new_quad = _quadratize(problem.cost, new_xs, new_us, cp, opts.concrete_time)
     if opts.exact_hessian:
         new_quad = _hamiltonian_lq(problem, new_xs, new_us, new_lin, new_quad, dp)
 
@@ -396,9 +414,9 @@ def _solve_full(problem: _Problem, opts: _Options, x0, us_init, cp, dp, lo, hi):
     dtype = x0.dtype
     us0 = jnp.clip(us_init, lo, hi) if opts.bounded else us_init
     xs0 = rollout(problem.dynamics, x0, us0, dp, unroll=opts.unroll)
-    cost0 = trajectory_cost(problem.cost, xs0, us0, cp)
-    lin0 = _linearize(problem.dynamics, xs0, us0, dp)
-    quad0 = _quadratize(problem.cost, xs0, us0, cp)
+    cost0 = trajectory_cost(problem.cost, xs0, us0, cp, concrete_time=opts.concrete_time)
+    lin0 = _linearize(problem.dynamics, xs0, us0, dp, opts.reverse_jacobian)
+    quad0 = _quadratize(problem.cost, xs0, us0, cp, opts.concrete_time)
     if opts.exact_hessian:
         quad0 = _hamiltonian_lq(problem, xs0, us0, lin0, quad0, dp)
     init = _Iterate(
@@ -413,7 +431,18 @@ def _solve_full(problem: _Problem, opts: _Options, x0, us_init, cp, dp, lo, hi):
         iterations=jnp.zeros((), jnp.int32),
     )
     body = functools.partial(_iterate, problem, opts, x0, cp, dp, lo, hi)
-    it, _ = jax.lax.scan(body, init, None, length=opts.num_iterations)
+    if opts.early_exit and not opts.unrolled_gradient:
+        # Same result as the scan below (a converged problem stops changing), but the loop ends
+        # once every problem of a vmapped batch has converged.
+        def go(c):
+            return (c[1] < opts.num_iterations) & ~c[0].converged
+
+        def step(c):
+            return body(c[0], None)[0], c[1] + 1
+
+        it, _ = jax.lax.while_loop(go, step, (init, jnp.zeros((), jnp.int32)))
+    else:
+        it, _ = jax.lax.scan(body, init, None, length=opts.num_iterations)
     # Steps at the rounding floor may raise J by rounding; never return worse than the guess.
     worse = it.cost > init.cost
     back = lambda a, b: jax.tree.map(lambda p, q: jnp.where(worse, q, p), a, b)
@@ -530,12 +559,12 @@ def _make_implicit_solver(problem: _Problem, opts: _Options):
         def objective(u, th):
             x0_, cp_, dp_ = th
             xs_ = rollout(problem.dynamics, x0_, u, dp_, unroll=opts.unroll)
-            return trajectory_cost(problem.cost, xs_, u, cp_)
+            return trajectory_cost(problem.cost, xs_, u, cp_, concrete_time=opts.concrete_time)
 
         def outputs(u, th):
             x0_, cp_, dp_ = th
             xs_ = rollout(problem.dynamics, x0_, u, dp_, unroll=opts.unroll)
-            return xs_, trajectory_cost(problem.cost, xs_, u, cp_)
+            return xs_, trajectory_cost(problem.cost, xs_, u, cp_, concrete_time=opts.concrete_time)
 
         # What reaches u* and theta directly through xs = rollout(u*) and cost = J(u*).
         _, vjp_out = jax.vjp(outputs, us, theta)
@@ -602,10 +631,13 @@ def ilqr(
     reg_max: float = 1e8,
     reg_factor: float = 10.0,
     max_retries: int = 4,
-    line_search: tuple[float, ...] = (1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125, 0.0078125, 0.001),
+    line_search: tuple[float, ...] = (1.0, 0.5, 0.25, 0.1, 0.02),
     armijo: float = 1e-4,
     box_qp_iterations: int | None = None,
     unroll: int | bool = 1,
+    concrete_time: bool = True,
+    jacobian: str = "fwd",
+    early_exit: bool = True,
 ) -> ILQRResult:
     """Solves min_us J(us) subject to the dynamics and u_min <= u <= u_max by iLQR.
 
@@ -646,6 +678,15 @@ def ilqr(
             and m + 1 otherwise, at most 8.
         unroll: `lax.scan` unroll for the loops over time (True unrolls fully: faster at small T
             on accelerators, slower to compile).
+        concrete_time: evaluate the stage costs and their derivatives in a Python loop over t with
+            constant t (default) instead of a vmap over a traced t. A cost that picks its terminal
+            part with `jnp.where(t == T, ...)` then evaluates that part (e.g. an MLP) only at T: XLA
+            drops the dead branch. Compiled size grows with T; set False for long horizons.
+        jacobian: "fwd" (default; n + m forward-mode tangents, works through while loops such
+            as MJX's solver) or "rev" (n reverse-mode cotangents: fewer passes for MLP dynamics).
+        early_exit: stop iterating once the problem (under vmap: every problem of the batch) has
+            converged. The result is the same as running the whole budget, since converged
+            problems stop changing; only time is saved. Ignored with gradient="unrolled".
 
     Returns:
         An `ILQRResult`. `jax.grad` / `jax.vjp` of any function of its xs, us and cost works with
@@ -661,6 +702,8 @@ def ilqr(
         raise ValueError(f"ilqr: num_iterations must be a Python int >= 1, got {num_iterations!r}")
     if hessian not in ("gauss_newton", "exact"):
         raise ValueError(f"ilqr: hessian must be 'gauss_newton' or 'exact', got {hessian!r}")
+    if jacobian not in ("fwd", "rev"):
+        raise ValueError(f"ilqr: jacobian must be 'fwd' or 'rev', got {jacobian!r}")
     if gradient not in ("implicit", "unrolled"):
         raise ValueError(f"ilqr: gradient must be 'implicit' or 'unrolled', got {gradient!r}")
     x0 = jnp.asarray(x0)
@@ -717,6 +760,9 @@ def ilqr(
         unroll=unroll,
         unrolled_gradient=gradient == "unrolled",
         exact_hessian=hessian == "exact",
+        concrete_time=bool(concrete_time),
+        reverse_jacobian=jacobian == "rev",
+        early_exit=bool(early_exit),
     )
     if gradient == "unrolled":
         return _solve(problem, opts, x0, us_init, cp, dp, lo, hi)
