@@ -11,6 +11,7 @@ learned dynamics with the parameterised cost; :func:`env_rollouts` drives the re
 
 from __future__ import annotations
 
+import functools
 from typing import Any, Callable, NamedTuple
 
 import jax
@@ -40,7 +41,7 @@ class Models(NamedTuple):
     next_state: Any
     cost: Any
     discriminator: Any
-    mask: np.ndarray
+    mask: tuple[float, ...]
 
 
 def state_mask(env, config: TrainConfig) -> np.ndarray:
@@ -57,8 +58,22 @@ def state_mask(env, config: TrainConfig) -> np.ndarray:
 
 
 def make_models(config: TrainConfig, env=None) -> Models:
-    """Builds the env and every model of ``config`` (static; cheap to call again)."""
-    env = envs.make(config.task) if env is None else env
+    """Builds the env and every model of ``config`` (static).
+
+    With ``env=None`` the result is cached per config, so that the jitted functions built on it
+    (:func:`ganmpc_jax.train.compiled`) are traced once per process.
+    """
+    if env is None:
+        return _make_models_cached(config)
+    return _build_models(config, env)
+
+
+@functools.lru_cache(maxsize=32)
+def _make_models_cached(config: TrainConfig) -> Models:
+    return _build_models(config, envs.make(config.task))
+
+
+def _build_models(config: TrainConfig, env) -> Models:
     n, m = env.observation_size, env.action_size
     return Models(
         config=config,
@@ -68,7 +83,7 @@ def make_models(config: TrainConfig, env=None) -> Models:
         next_state=make_next_state(NextStateConfig(n, config.next_state_hidden)),
         cost=make_cost(CostConfig(n, m, config.horizon, config.cost_hidden, config.activation)),
         discriminator=make_discriminator(DiscriminatorConfig(n, config.disc_hidden)),
-        mask=state_mask(env, config),
+        mask=tuple(float(v) for v in state_mask(env, config)),  # a tuple keeps Models hashable
     )
 
 

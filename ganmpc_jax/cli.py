@@ -177,11 +177,11 @@ def _evaluate(models, policy, physics_params, seed, episodes, length, demo_retur
     import jax
     import numpy as np
 
-    from ganmpc_jax.train import evaluate
+    from ganmpc_jax.train import compiled
 
     t0 = time.time()
-    fn = jax.jit(lambda k, pol, ph: evaluate(k, models, pol, ph, episodes=episodes, length=length))
-    returns = np.asarray(fn(jax.random.PRNGKey(seed), policy, physics_params))
+    returns = np.asarray(compiled(models).evaluate(jax.random.PRNGKey(seed), policy, physics_params,
+                                                   int(episodes), int(length)))
     wall = time.time() - t0
     mean, std, demo = float(returns.mean()), float(returns.std()), float(demo_return)
     # The relative reward is undefined for a demonstrator that earned nothing.
@@ -203,7 +203,7 @@ def cmd_train(args) -> int:
     from ganmpc_jax import checkpoint, config as cfg_lib, demos as demos_lib, envs
     from ganmpc_jax.agent import make_models
     from ganmpc_jax.runs import abstract_state, read_config
-    from ganmpc_jax.train import demo_data, init_state, policy_of, train_step
+    from ganmpc_jax.train import compiled, demo_data, policy_of
 
     physics = _physics_from_args(args)
     overrides = {k: getattr(args, k) for k in cfg_lib.STATIC_KEYS + cfg_lib.HPARAM_KEYS
@@ -239,14 +239,14 @@ def cmd_train(args) -> int:
           f"{demo_path or demos_lib.default_path(args.task)} ({demos.metadata.get('algorithm', '?')}, "
           f"mean return {float(data.demo_return):.1f})", file=sys.stderr)
 
-    step_fn = jax.jit(lambda s, h, p, d: train_step(s, models, h, p, d), donate_argnums=0)
+    fns = compiled(models)
     ckpt_dir = out / "checkpoints"
     t0 = time.time()
     if args.resume and checkpoint.latest_step(ckpt_dir) is not None:
         start, state = checkpoint.restore(ckpt_dir, abstract_state(models, hparams, data))
         print(f"resumed from checkpoint {start}", file=sys.stderr)
     else:
-        state = jax.jit(lambda k, h, d: init_state(k, models, h, d))(jax.random.PRNGKey(args.seed), hparams, data)
+        state = fns.init(jax.random.PRNGKey(args.seed), hparams, data)
         jax.block_until_ready(state)
         start = 0
         checkpoint.save(ckpt_dir, 0, state)
@@ -260,7 +260,7 @@ def cmd_train(args) -> int:
     with open(out / "metrics.jsonl", "a") as log:
         for it in range(start, config.n_mpc):
             t_it = time.time()
-            state, metrics = step_fn(state, hparams, physics_params, data)
+            state, metrics = fns.step(state, hparams, physics_params, data)
             metrics = {k: float(v) for k, v in jax.device_get(metrics).items()}
             metrics.update(iteration=it + 1, wall_s=time.time() - t_it)
             if not all(math.isfinite(v) for v in metrics.values()):

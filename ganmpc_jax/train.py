@@ -26,7 +26,8 @@ Choices the paper leaves open are written where they are made and collected in B
 
 from __future__ import annotations
 
-from typing import Any
+import functools
+from typing import Any, Callable, NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -312,3 +313,29 @@ def evaluate(key: jax.Array, models: Models, policy: Policy, physics, *, episode
     """
     _, _, rewards = env_rollouts(models, policy, physics, key, episodes, length)
     return rewards.sum(axis=1)
+
+
+class Compiled(NamedTuple):
+    """Jitted entry points of one configuration (see :func:`compiled`).
+
+    Attributes:
+      init: ``init(key, hparams, data) -> TrainState``.
+      step: ``step(state, hparams, physics, data) -> (state, metrics)``.
+      evaluate: ``evaluate(key, policy, physics, episodes, length) -> returns`` (the last two static).
+    """
+
+    init: Callable
+    step: Callable
+    evaluate: Callable
+
+
+@functools.lru_cache(maxsize=32)
+def compiled(models: Models) -> Compiled:
+    """The jitted init, step and evaluation of ``models``, built once per process and reused, so
+    that a resumed run or a second evaluation in the same process is not traced again."""
+    return Compiled(
+        init=jax.jit(lambda key, hparams, data: init_state(key, models, hparams, data)),
+        step=jax.jit(lambda state, hparams, physics, data: train_step(state, models, hparams, physics, data)),
+        evaluate=jax.jit(lambda key, policy, physics, episodes, length: evaluate(
+            key, models, policy, physics, episodes=episodes, length=length), static_argnums=(3, 4)),
+    )

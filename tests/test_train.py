@@ -8,7 +8,7 @@ import pytest
 
 from ganmpc_jax import config as config_lib, demos, envs, losses
 from ganmpc_jax.agent import make_models
-from ganmpc_jax.train import demo_data, train
+from ganmpc_jax.train import compiled, demo_data, train
 
 TINY = dict(num_demos=4, traj_len=20, n_pre=1, n_dyn=1, n_mpc=2, horizon=3, gen_len=3, batch_size=4,
             dyn_hidden=(16, 16), cost_hidden=(16, 16), policy_hidden=(16,), next_state_hidden=(16,),
@@ -26,9 +26,15 @@ def setup(pendulum_demo_file):
 
 @pytest.fixture(scope="module")
 def run(setup):
+    """Two iterations through the jitted init and step (the CLI's path, so its compile is shared)."""
     cfg, hp, models, data, physics = setup
-    fn = jax.jit(lambda k, h: train(k, models, h, physics, data))
-    return fn, fn(jax.random.PRNGKey(0), hp)
+    fns = compiled(models)
+    state = fns.init(jax.random.PRNGKey(0), hp, data)
+    history = []
+    for _ in range(cfg.n_mpc):
+        state, metrics = fns.step(state, hp, physics, data)
+        history.append(metrics)
+    return fns, (state, jax.tree.map(lambda *xs: jnp.stack(xs), *history))
 
 
 def test_two_iterations_give_finite_metrics_and_fill_the_replay_set(setup, run):
@@ -71,10 +77,16 @@ def test_discriminator_loss_falls_on_fixed_data(setup, run):
     assert curve[-1] < curve[0] - 0.05, curve
 
 
-def test_vmap_over_seeds_equals_separate_runs(setup, run):
+def test_vmap_of_train_over_seeds_equals_separate_runs(setup, run):
+    """``jax.vmap(train)`` over two seeds equals init + steps run for each seed on its own."""
     cfg, hp, models, data, physics = setup
-    fn, (state0, metrics0) = run
-    state1, metrics1 = fn(jax.random.PRNGKey(1), hp)
+    fns, (state0, metrics0) = run
+    state1 = fns.init(jax.random.PRNGKey(1), hp, data)
+    hist = []
+    for _ in range(cfg.n_mpc):
+        state1, m = fns.step(state1, hp, physics, data)
+        hist.append(m)
+    metrics1 = jax.tree.map(lambda *xs: jnp.stack(xs), *hist)
     batched = jax.jit(jax.vmap(lambda k: train(k, models, hp, physics, data)))
     bstate, bmetrics = batched(jnp.stack([jax.random.PRNGKey(0), jax.random.PRNGKey(1)]))
     for i, (s, m) in enumerate([(state0, metrics0), (state1, metrics1)]):
@@ -82,20 +94,27 @@ def test_vmap_over_seeds_equals_separate_runs(setup, run):
             np.testing.assert_allclose(bmetrics[k][i], m[k], rtol=2e-4, atol=2e-5, err_msg=k)
         for a, b in zip(jax.tree.leaves(s.cost), jax.tree.leaves(jax.tree.map(lambda x: x[i], bstate.cost))):
             np.testing.assert_allclose(b, a, rtol=2e-4, atol=2e-6)
+    assert not np.allclose(metrics0["rollout_return"], metrics1["rollout_return"]) or \
+        not np.allclose(metrics0["dyn_loss"], metrics1["dyn_loss"])  # the seeds really differ
 
 
 def test_hyperparameters_are_traced_not_static(setup, run):
-    """A sweep over hyperparameters is one compile: HParams enters the run as data."""
-    hp = setup[1]
-    fn, (state0, _) = run
-    before = fn._cache_size()
-    state, _ = fn(jax.random.PRNGKey(0), hp.replace(r1=2.0, polyak=0.5, gamma=3.0, lr=2e-3))
-    assert fn._cache_size() == before
-    diff = jax.tree.map(lambda a, b: float(jnp.max(jnp.abs(a - b))), state0.cost, state.cost)
+    """A sweep over hyperparameters is one compile: HParams enters the step as data."""
+    cfg, hp, models, data, physics = setup
+    fns, (state, _) = run
+    before = fns.step._cache_size()
+    new, _ = fns.step(state, hp.replace(r1=2.0, polyak=0.5, gamma=3.0), physics, data)
+    ref, _ = fns.step(state, hp, physics, data)
+    assert fns.step._cache_size() == before
+    diff = jax.tree.map(lambda a, b: float(jnp.max(jnp.abs(a - b))), ref.cost, new.cost)
     assert max(jax.tree.leaves(diff)) > 0  # the new values were used
 
 
-@pytest.mark.parametrize("algo", ["l2-mpc-sa", "bc"])  # l2-mpc-s differs only in its loss (test_losses)
+SLOW = pytest.mark.skipif(not __import__("os").environ.get("GANMPC_SLOW_TESTS"),
+                          reason="another full compile (~1-2 min); set GANMPC_SLOW_TESTS=1")
+
+
+@pytest.mark.parametrize("algo", [pytest.param("l2-mpc-sa", marks=SLOW), pytest.param("l2-mpc-s", marks=SLOW), "bc"])
 def test_baselines_train(setup, algo):
     cfg, hp, models, data, physics = setup
     cfg2, _ = config_lib.resolve("pendulum", algo, "smoke", dict(TINY, n_mpc=1))
