@@ -124,3 +124,16 @@ def test_baselines_train(setup, algo):
         assert metrics == {}
     else:
         assert np.all(np.isfinite(metrics["gen_loss"])) and np.all(np.isfinite(metrics["dyn_loss"]))
+
+
+def test_partial_state_mask_is_the_papers_cheetah_table():
+    """Table A.5: every position and rootx's velocity exposed, the other velocities masked."""
+    cfg, _ = config_lib.resolve("cheetah", "gan-mpc", "smoke", {"state_mask": "partial"})
+    models = make_models(cfg)
+    layout = models.env.observation_layout
+    mask = np.asarray(models.mask)
+    pos, vel = layout["position"], layout["velocity"]
+    assert mask.shape == (17,)
+    assert np.all(mask[pos[0]:pos[1]] == 1) and mask[vel[0]] == 1 and np.all(mask[vel[0] + 1:vel[1]] == 0)
+    with pytest.raises(ValueError, match="state_mask"):
+        config_lib.resolve("pendulum", "gan-mpc", "smoke", {"state_mask": "partial"})
