@@ -18,7 +18,7 @@ import math
 from typing import Any, Mapping
 
 import jax
-import jax.numpy as jnp
+import numpy as np
 from flax import struct
 
 ALGOS = ("gan-mpc", "l2-mpc-sa", "l2-mpc-s", "bc")
@@ -137,16 +137,17 @@ class HParams:
         """Checks concrete values: finite, learning rates > 0, polyak in [0, 1). Returns self."""
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
-            if isinstance(v, jax.core.Tracer):
-                continue
-            arr = jnp.asarray(v)
-            if not bool(jnp.all(jnp.isfinite(arr))):
+            try:
+                arr = np.asarray(v, dtype=np.float64)
+            except (TypeError, jax.errors.TracerArrayConversionError, jax.errors.ConcretizationTypeError):
+                continue  # traced inside a transformation: nothing concrete to check
+            if not np.all(np.isfinite(arr)):
                 raise ValueError(f"hyperparameter {f.name} must be finite, got {v!r}")
-            if f.name.startswith("lr") and not bool(jnp.all(arr > 0)):
+            if f.name.startswith("lr") and not np.all(arr > 0):
                 raise ValueError(f"hyperparameter {f.name} must be > 0, got {v!r}")
-            if f.name == "polyak" and not bool(jnp.all((arr >= 0) & (arr < 1))):
+            if f.name == "polyak" and not np.all((arr >= 0) & (arr < 1)):
                 raise ValueError(f"hyperparameter polyak must be in [0, 1), got {v!r}")
-            if f.name in ("clip", "r1", "gamma", "action_weight") and not bool(jnp.all(arr >= 0)):
+            if f.name in ("clip", "r1", "gamma", "action_weight") and not np.all(arr >= 0):
                 raise ValueError(f"hyperparameter {f.name} must be >= 0, got {v!r}")
         return self
 
