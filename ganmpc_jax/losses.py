@@ -45,7 +45,7 @@ import jax
 import jax.numpy as jnp
 import optax
 
-from ganmpc_jax.normalize import NormStats, normalize
+from ganmpc_jax.normalize import NormStats, denormalize, normalize
 
 __all__ = [
     "DiscriminatorBatch",
@@ -281,7 +281,15 @@ def discriminator_loss(
     real_logits = logit_fn(batch.real)
     fake_logits = logit_fn(batch.fake)
     logistic = logistic_loss(real_logits, fake_logits)
-    r1 = r1_penalty(logit_fn, batch.real)
+    stats = getattr(params, "stats", None)
+    if isinstance(stats, NormStats):
+        # R1 in the discriminator's own normalised coordinates: in raw units a feature the
+        # demonstrations barely vary (std near its floor) would scale the penalty by 1/std^2 and
+        # swamp the logistic loss.
+        stats = jax.lax.stop_gradient(stats)
+        r1 = r1_penalty(lambda z: logit_fn(denormalize(stats, z)), normalize(stats, batch.real))
+    else:
+        r1 = r1_penalty(logit_fn, batch.real)
     loss = logistic + 0.5 * gamma_r1 * r1
     correct = jnp.concatenate([real_logits > 0, fake_logits < 0]).astype(real_logits.dtype)
     metrics = {

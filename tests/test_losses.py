@@ -281,3 +281,25 @@ def test_optimizer_learning_rate_is_traced_and_vmappable():
 def test_public_api_is_listed():
     for name in losses.__all__:
         assert hasattr(losses, name)
+
+
+def test_r1_is_taken_in_the_discriminators_normalised_coordinates():
+    """With stats std = 4, a discriminator linear in z = (x - mean) / std has R1 = ||w||^2 in z
+    (not ||w||^2 / 16 in raw units): the penalty does not depend on the data's units."""
+    from typing import NamedTuple
+
+    from ganmpc_jax.normalize import NormStats
+
+    class P(NamedTuple):
+        w: jax.Array
+        stats: NormStats
+
+    class M(NamedTuple):
+        apply: object
+
+    w = jnp.array([[1.0, -2.0], [0.5, 3.0]])  # (P, n)
+    params = P(w, NormStats(jnp.array([1.0, -1.0]), jnp.array([4.0, 4.0])))
+    model = M(lambda p, s: jnp.sum(((s - p.stats.mean) / p.stats.std) * p.w, axis=(-2, -1)))
+    real = jnp.ones((3, 2, 2))
+    _, metrics = discriminator_loss(params, DiscriminatorBatch(real, real), model, gamma_r1=1.0)
+    np.testing.assert_allclose(metrics["disc_r1"], float(jnp.sum(w**2)), rtol=1e-6)
