@@ -28,7 +28,6 @@ from importlib import metadata
 os.environ.setdefault("MUJOCO_GL", "disable")  # dm_control's suite imports a renderer otherwise
 
 import jax
-import jax.numpy as jnp
 import numpy as np
 
 from ganmpc_jax import envs

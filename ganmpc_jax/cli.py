@@ -198,7 +198,6 @@ def _rel(result) -> str:
 
 def cmd_train(args) -> int:
     import jax
-    import numpy as np
 
     from ganmpc_jax import checkpoint, config as cfg_lib, demos as demos_lib, envs
     from ganmpc_jax.agent import make_models

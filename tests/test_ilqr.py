@@ -5,7 +5,6 @@ All tests run in float64 (`jax.enable_x64`), on small shapes, on CPU.
 
 from __future__ import annotations
 
-import functools
 
 import jax
 import jax.numpy as jnp
