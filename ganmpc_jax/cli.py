@@ -146,8 +146,6 @@ def _versions() -> dict:
 
 
 def _physics_from_args(args) -> dict:
-    from ganmpc_jax.config import TASKS
-
     physics = {}
     for name, (_, tasks) in PHYSICS_FLAGS.items():
         v = getattr(args, name)
@@ -158,7 +156,6 @@ def _physics_from_args(args) -> dict:
             raise CliError(f"--{name.replace('_', '-')} does not apply to task {args.task}; "
                            f"its physics flags are {['--' + a.replace('_', '-') for a in allowed]}")
         physics[name] = v
-    assert args.task in TASKS
     return physics
 
 

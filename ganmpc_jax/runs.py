@@ -24,7 +24,7 @@ import jax.numpy as jnp
 from ganmpc_jax import checkpoint, demos as demos_lib, envs
 from ganmpc_jax.agent import make_actor, make_models
 from ganmpc_jax.config import HParams, TrainConfig
-from ganmpc_jax.train import DemoData, TrainState, init_state, policy_of
+from ganmpc_jax.train import DemoData, TrainState, demo_data, init_state, policy_of
 
 
 class RunError(ValueError):
@@ -62,8 +62,6 @@ def load_state(run_dir: str | pathlib.Path, step: int | None = None):
     resolved = read_config(run_dir)
     config, hparams, physics = settings_of(resolved)
     models = make_models(config)
-    from ganmpc_jax.train import demo_data
-
     data = demo_data(demos_lib.load(config.task, resolved.get("demos")), config)
     like = abstract_state(models, hparams, data)
     step, state = checkpoint.restore(run_dir / "checkpoints", like, step)
