@@ -81,7 +81,8 @@ def _build_models(config: TrainConfig, env) -> Models:
         dynamics=make_dynamics(DynamicsConfig(n, m, config.dyn_hidden, config.activation)),
         policy=make_policy(PolicyConfig(n, m, config.policy_hidden)),
         next_state=make_next_state(NextStateConfig(n, config.next_state_hidden)),
-        cost=make_cost(CostConfig(n, m, config.horizon, config.cost_hidden, config.activation)),
+        cost=make_cost(CostConfig(n, m, config.horizon, config.cost_hidden, config.activation,
+                                    out_init_scale=float(config.cost_init_scale))),
         discriminator=make_discriminator(DiscriminatorConfig(n, config.disc_hidden)),
         mask=tuple(float(v) for v in state_mask(env, config)),  # a tuple keeps Models hashable
     )
@@ -122,8 +123,10 @@ def make_planner(models: Models) -> Callable[[Policy, jax.Array], Any]:
         _, us_init = jax.lax.scan(bc_step, obs, None, length=H)
         goals = models.next_state.predict_horizon(policy.ns, obs, H)  # (H, n)
         target = jnp.concatenate([obs[None], goals], axis=0)  # (H+1, n)
+        action_ref = jax.lax.stop_gradient(us_init) if cfg.action_ref == "guess" else None
         cost_params = bind_cost_params(policy.cost, jax.lax.stop_gradient(target), policy.obs_stats,
-                                       mask=mask, gamma=policy.gamma, action_weight=policy.action_weight)
+                                       mask=mask, gamma=policy.gamma, action_weight=policy.action_weight,
+                                       action_ref=action_ref)
         return mpc.ilqr(models.cost.cost, models.dynamics.dynamics, obs, us_init, cost_params, policy.dyn,
                         num_iterations=cfg.ilqr_iterations, u_min=-jnp.ones(models.env.action_size),
                         u_max=jnp.ones(models.env.action_size))
@@ -164,14 +167,20 @@ def env_rollouts(models: Models, policy: Policy, physics, key: jax.Array, num: i
 def make_generator(models: Models):
     """``generate(policy, x0 (n,)) -> (states (P, n), actions (P-1, m))`` in the learned model.
 
-    Each step solves the MPC from the current model state and applies its first action: the
-    receding-horizon rollout of Section 4, differentiable in the cost parameters through the
-    solver's implicit gradients.
+    With ``gen_rollout="receding"`` each step solves the MPC from the current model state and
+    applies its first action: the receding-horizon rollout of Section 4 (P-1 solves). With
+    ``"plan"`` the rollout is the first P states of the one plan iLQR makes from ``x0`` (one
+    solve; what the authors' code does; needs ``P <= H + 1``). Both are differentiable in the
+    cost parameters through the solver's implicit gradients.
     """
     plan = make_planner(models)
     P = models.config.gen_len
 
     def generate(policy: Policy, x0: jax.Array):
+        if models.config.gen_rollout == "plan":  # one solve: the first P states iLQR plans from x0
+            result = plan(policy, x0)
+            return result.xs[:P], result.us[: P - 1]
+
         def step(x, _):
             u = plan(policy, x).us[0]
             return models.dynamics.apply(policy.dyn, x, u), (x, u)

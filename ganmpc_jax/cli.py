@@ -55,8 +55,25 @@ def _finite_positive(name):
     return parse
 
 
+def _attribute_docs(cls) -> dict[str, str]:
+    """``{field: description}`` from the "Attributes:" section of a dataclass's docstring (the
+    docstring is the one owner of what each setting means; --help reads it)."""
+    docs, names, lines = {}, None, (cls.__doc__ or "").split("Attributes:", 1)[-1].splitlines()
+    for line in lines:
+        stripped = line.strip()
+        head, sep, rest = stripped.partition(": ")
+        if sep and all(part.strip().isidentifier() for part in head.split("/")):
+            names = [part.strip() for part in head.split("/")]
+            for n in names:
+                docs[n] = rest
+        elif stripped and names:
+            for n in names:
+                docs[n] += " " + stripped
+    return {k: v.replace("``", "").replace("%", "%%") for k, v in docs.items()}
+
+
 def _parser() -> argparse.ArgumentParser:
-    from ganmpc_jax.config import ALGOS, HPARAM_KEYS, PRESETS, STATIC_KEYS, TASKS, TrainConfig
+    from ganmpc_jax.config import ALGOS, HPARAM_KEYS, PRESETS, STATIC_KEYS, TASKS, HParams, TrainConfig
 
     p = _Parser(prog="ganmpc-jax", description="GAN-MPC in JAX (Burnwal et al., 2023).")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -78,23 +95,38 @@ def _parser() -> argparse.ArgumentParser:
             g.add_argument(flag, choices=["front", "back"], help=f"({', '.join(tasks)})")
         else:
             g.add_argument(flag, type=_finite_positive(name), help=f"({', '.join(tasks)})")
-    h = t.add_argument_group("overrides of the configuration (default: the paper's, see configs/)")
+    h = t.add_argument_group(
+        "overrides of the configuration",
+        "Defaults are the paper's settings of --task (configs/<task>.json; Table A.4), else the "
+        "library default shown. Values in () are what is allowed.")
     fields = {f.name: f for f in dataclasses.fields(TrainConfig)}
+    docs = {**_attribute_docs(TrainConfig), **_attribute_docs(HParams)}
+    choices = {"activation": ["relu", "swish", "tanh"], "state_mask": ["partial"], "action_ref": ["zero", "guess"],
+               "gen_rollout": ["receding", "plan"]}
+    zero_ok = {"n_pre", "n_dyn", "n_mpc", "bc_epochs", "ns_epochs", "disc_steps", "gen_steps"}
     for key in STATIC_KEYS:
         if key in ("task", "algo"):
             continue
         default = fields[key].default
+        flag = "--" + key.replace("_", "-")
+        text = docs.get(key, "")
         if isinstance(default, tuple):
-            h.add_argument("--" + key.replace("_", "-"), type=lambda s: tuple(int(x) for x in s.split(",")),
-                           metavar="W1,W2,...")
-        elif key in ("activation", "state_mask"):
-            h.add_argument("--" + key.replace("_", "-"))
+            h.add_argument(flag, type=lambda s: tuple(int(x) for x in s.split(",")), metavar="W1,W2,...",
+                           help=f"{text} (positive integers, comma separated; default {','.join(map(str, default))})")
+        elif key in choices:
+            h.add_argument(flag, choices=choices[key], help=f"{text} (default {default})")
+        elif isinstance(default, float):
+            h.add_argument(flag, type=float, help=f"{text} (in (0, 1]; default {default:g})")
         else:
-            h.add_argument("--" + key.replace("_", "-"), type=int)
+            h.add_argument(flag, type=int, help=f"{text} (integer >= {0 if key in zero_ok else 1}; default {default})")
     for key in HPARAM_KEYS:
-        h.add_argument("--" + key.replace("_", "-"), type=float)
+        default = getattr(HParams(), key)
+        allowed = "> 0" if key.startswith("lr") else "[0, 1)" if key == "polyak" else ">= 0"
+        h.add_argument("--" + key.replace("_", "-"), type=float,
+                       help=f"{docs.get(key, '')} (a finite number {allowed}; default {default:g})")
 
-    e = sub.add_parser("eval", help="re-evaluate a run folder's newest checkpoint")
+    e = sub.add_parser("eval", help="re-evaluate a run folder's newest checkpoint (writes "
+                       "eval-<checkpoint>-<seed>-<episodes>.json; the training-time eval.json stays)")
     e.add_argument("run_dir", type=pathlib.Path)
     e.add_argument("--episodes", type=int, help="default: the run's eval_episodes (paper: 50)")
     e.add_argument("--seed", type=int, default=1_000_000)
@@ -159,9 +191,12 @@ def _physics_from_args(args) -> dict:
     return physics
 
 
-def _default_out(task, algo, physics, seed) -> pathlib.Path:
+def _default_out(task, algo, physics, seed, preset="paper") -> pathlib.Path:
+    """``runs/<task>_<algo>_<physics>_s<seed>``, with ``_<preset>`` unless the preset is the paper's
+    (so a smoke run and a paper run of one imitator never share a folder)."""
     tag = "_".join(f"{k}{v:g}" if isinstance(v, float) else f"{k}-{v}" for k, v in sorted(physics.items())) or "default"
-    return pathlib.Path("runs") / f"{task}_{algo}_{tag}_s{seed}"
+    suffix = "" if preset == "paper" else f"_{preset}"
+    return pathlib.Path("runs") / f"{task}_{algo}_{tag}_s{seed}{suffix}"
 
 
 def _write_json(path: pathlib.Path, obj) -> None:
@@ -209,7 +244,7 @@ def cmd_train(args) -> int:
         physics_params = envs.physics_params(args.task, **physics)  # validates the physics
     except ValueError as e:
         raise CliError(str(e)) from None
-    out = args.out or _default_out(args.task, args.algo, physics, args.seed)
+    out = args.out or _default_out(args.task, args.algo, physics, args.seed, args.preset)
     demo_path = str(args.demos) if args.demos else None
     resolved = dict(config=config.to_dict(), hparams=hparams.to_dict(), physics=physics, seed=args.seed,
                     preset=args.preset, demos=demo_path, versions=_versions(),
@@ -223,10 +258,16 @@ def cmd_train(args) -> int:
         if diff:
             raise CliError(f"--resume: the settings differ from {out}/config.json in {diff}")
 
+    try:  # before any heavy work: an unwritable --out is one line, not a traceback after minutes
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / ".write-test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as e:
+        raise CliError(f"--out {out} is not a writable folder: {e.strerror or e}") from None
     demos = demos_lib.load(args.task, demo_path)
     data = demo_data(demos, config)
     models = make_models(config)
-    out.mkdir(parents=True, exist_ok=True)
     if not args.resume:
         _write_json(out / "config.json", resolved)
     print(f"ganmpc-jax train: task={config.task} algo={config.algo} physics={physics or 'default'} "
@@ -291,14 +332,17 @@ def cmd_eval(args) -> int:
     from ganmpc_jax.runs import load_state
     from ganmpc_jax.train import policy_of
 
+    if args.episodes is not None and args.episodes < 1:
+        raise CliError(f"--episodes must be >= 1, got {args.episodes}")
     resolved, models, hparams, physics_params, data, step, state = load_state(args.run_dir)
-    episodes = args.episodes or models.config.eval_episodes
-    if episodes < 1:
-        raise CliError(f"--episodes must be >= 1, got {episodes}")
+    episodes = args.episodes if args.episodes is not None else models.config.eval_episodes
     result = _evaluate(models, policy_of(state, hparams), physics_params, args.seed, episodes,
                        models.config.eval_len, data.demo_return)
     result.update(checkpoint=step, date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"))
-    _write_json(args.run_dir / "eval.json", result)
+    # One file per (checkpoint, seed, episodes): the training-time eval.json is never replaced.
+    out = args.run_dir / f"eval-{step}-{args.seed}-{episodes}.json"
+    _write_json(out, result)
+    print(f"wrote {out}", file=sys.stderr)
     print(f"checkpoint {step}: return {result['mean']:.1f} +- {result['std']:.1f} over {episodes} episodes; "
           f"relative reward {_rel(result)}")
     return 0

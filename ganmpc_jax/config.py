@@ -51,6 +51,15 @@ class TrainConfig:
       disc_steps / gen_steps: discriminator / generator Adam steps per iteration (Algorithm 1: 1 each).
       eval_episodes / eval_len: final evaluation (paper: 50 rollouts of 1000 steps).
       state_mask: ``None`` or ``"partial"`` (cheetah: positions and rootx velocity only).
+      cost_init_scale: output-layer initialisation of the learned terminal cost relative to
+        Glorot-uniform (ours: 0.01, so the MPC starts as the engineered tracking MPC; 1.0 is the
+        paper's literal Glorot start). See ``CostConfig.out_init_scale``.
+      action_ref: what the engineered action penalty measures actions against: ``zero``
+        (``action_weight * |u|^2``, an effort penalty) or ``guess`` (``action_weight *
+        |u - u_BC|^2``, the departure from the BC initial guess at each stage).
+      gen_rollout: the generator's trajectories: ``receding`` (P-1 MPC solves, each applying
+        its first action: Section 4) or ``plan`` (the first P states of one solve from the
+        window's first state, as the authors' code does: P-1 times cheaper; needs P <= H + 1).
     """
 
     task: str = "pendulum"
@@ -78,6 +87,9 @@ class TrainConfig:
     eval_episodes: int = 50
     eval_len: int = 1000
     state_mask: str | None = None
+    cost_init_scale: float = 0.01
+    action_ref: str = "zero"
+    gen_rollout: str = "receding"
 
     def __post_init__(self):
         if self.task not in TASKS:
@@ -86,7 +98,8 @@ class TrainConfig:
             raise ValueError(f"algo must be one of {list(ALGOS)}, got {self.algo!r}")
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
-            if f.name in ("task", "algo", "activation", "state_mask"):
+            if f.name in ("task", "algo", "activation", "state_mask", "cost_init_scale", "action_ref",
+                          "gen_rollout"):
                 continue
             vals = v if isinstance(v, tuple) else (v,)
             zero_ok = f.name in ("n_pre", "n_dyn", "n_mpc", "bc_epochs", "ns_epochs", "disc_steps", "gen_steps")
@@ -99,6 +112,14 @@ class TrainConfig:
             raise ValueError(f"gen_len ({self.gen_len}) must not exceed traj_len ({self.traj_len})")
         if self.activation not in ("relu", "swish", "tanh"):
             raise ValueError(f"activation must be relu, swish or tanh, got {self.activation!r}")
+        if not (isinstance(self.cost_init_scale, (int, float)) and 0.0 < self.cost_init_scale <= 1.0):
+            raise ValueError(f"cost_init_scale must lie in (0, 1], got {self.cost_init_scale!r}")
+        if self.gen_rollout not in ("receding", "plan"):
+            raise ValueError(f"gen_rollout must be 'receding' or 'plan', got {self.gen_rollout!r}")
+        if self.gen_rollout == "plan" and self.gen_len > self.horizon + 1:
+            raise ValueError(f"gen_rollout='plan' needs gen_len <= horizon + 1, got {self.gen_len} > {self.horizon + 1}")
+        if self.action_ref not in ("zero", "guess"):
+            raise ValueError(f"action_ref must be 'zero' or 'guess', got {self.action_ref!r}")
         if self.state_mask not in (None, "partial"):
             raise ValueError(f"state_mask must be None or 'partial', got {self.state_mask!r}")
         if self.state_mask == "partial" and self.task != "cheetah":

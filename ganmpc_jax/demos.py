@@ -152,7 +152,9 @@ def load(task: str | None = None, path: str | os.PathLike | None = None) -> Demo
 
     Args:
       task: a task name; loads the shipped set of that task unless ``path`` is given.
-      path: an explicit ``.npz`` path (its ``.json`` sidecar must lie beside it).
+      path: an explicit ``.npz`` path. Its ``.json`` sidecar (written by :func:`save`), if it lies
+        beside it, is checked (format version, sha256); without one, the metadata that the
+        arrays determine (counts, returns, checksum) is derived and the rest is ``"unknown"``.
 
     Returns:
       :class:`Demos` with float32 arrays.
@@ -161,6 +163,7 @@ def load(task: str | None = None, path: str | os.PathLike | None = None) -> Demo
       DemoError: for a missing file, a checksum mismatch, a file NumPy cannot read, or bad
         shapes / non-finite values; the message names the file.
     """
+    shipped = path is None
     if path is None:
         if task is None:
             raise ValueError("load() needs a task or a path")
@@ -168,27 +171,40 @@ def load(task: str | None = None, path: str | os.PathLike | None = None) -> Demo
     path = pathlib.Path(path)
     side = path.with_suffix(".json")
     if not path.is_file():
-        hint = (" (no demonstrations are shipped for this task yet: record them with "
-                f"`ganmpc-jax demos --task {task}`)") if task else ""
+        if shipped:
+            hint = (f" (no demonstrations are shipped for {task}: record them with `ganmpc-jax demos "
+                    f"--task {task} --expert DIR`)")
+        else:
+            hint = " (give an existing .npz; see the README's demonstration format)"
         raise DemoError(f"demo file not found: {path}{hint}")
-    if not side.is_file():
-        raise DemoError(f"metadata file not found beside {path}: expected {side}")
-    try:
-        meta = json.loads(side.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as e:
-        raise DemoError(f"corrupt metadata file {side}: {e}") from None
-    if meta.get("format_version") != FORMAT_VERSION:
-        raise DemoError(f"{side}: format_version {meta.get('format_version')!r}, this library reads {FORMAT_VERSION}")
-    digest = _sha256(path)
-    if meta.get("sha256") != digest:
-        raise DemoError(f"corrupt demo file {path}: sha256 {digest[:12]}... does not match "
-                        f"{str(meta.get('sha256'))[:12]}... recorded in {side.name}")
+    if side.is_file():
+        try:
+            meta = json.loads(side.read_text())
+        except (json.JSONDecodeError, UnicodeDecodeError) as e:
+            raise DemoError(f"corrupt metadata file {side}: {e}") from None
+        if meta.get("format_version") != FORMAT_VERSION:
+            raise DemoError(f"{side}: format_version {meta.get('format_version')!r}, this library reads {FORMAT_VERSION}")
+        digest = _sha256(path)
+        if meta.get("sha256") != digest:
+            raise DemoError(f"corrupt demo file {path}: sha256 {digest[:12]}... does not match "
+                            f"{str(meta.get('sha256'))[:12]}... recorded in {side.name}")
+    elif shipped:
+        raise DemoError(f"metadata file not found beside the shipped {path}: expected {side} (reinstall the package)")
+    else:
+        meta = None  # a user's own file without a sidecar: derive what can be derived below
     try:
         with np.load(path, allow_pickle=False) as z:
             arrays = {k: z[k] for k in z.files}
     except Exception as e:  # zipfile.BadZipFile, ValueError, OSError...
         raise DemoError(f"corrupt demo file {path}: {type(e).__name__}: {e}") from None
     validate(arrays, str(path))
+    if meta is None:
+        rewards = np.asarray(arrays["rewards"], np.float64)
+        meta = dict(task=task, physics="unknown", algorithm="unknown", seed="unknown",
+                    training_steps="unknown", versions="unknown", sidecar=False,
+                    format_version=FORMAT_VERSION, sha256=_sha256(path),
+                    num_demos=int(rewards.shape[0]), num_steps=int(rewards.shape[1]),
+                    returns=[float(r) for r in rewards.sum(axis=1)])
     if task is not None and meta.get("task") not in (None, task):
         raise DemoError(f"{path} holds demonstrations of task {meta.get('task')!r}, not {task!r}")
     return Demos(*(np.asarray(arrays[k], np.float32) for k in FIELDS), metadata=meta)

@@ -64,6 +64,7 @@ __all__ = [
     "next_state_loss",
     "polyak",
     "r1_penalty",
+    "set_hyperparams",
 ]
 
 Metrics = dict[str, jax.Array]
@@ -455,3 +456,25 @@ def make_optimizer(lr: float | jax.Array, clip: float | jax.Array = 1.0) -> opta
       An ``optax.GradientTransformation``.
     """
     return optax.inject_hyperparams(_clipped_adam)(learning_rate=lr, max_norm=clip)
+
+
+def set_hyperparams(opt_state: Any, lr: float | jax.Array, clip: float | jax.Array) -> Any:
+    """The state of a :func:`make_optimizer` optimiser with its learning rate and clip replaced.
+
+    ``optax.inject_hyperparams`` reads the rate from the optimiser STATE, not from the
+    transformation, so a step that rebuilds the optimiser from new hyperparameters would silently
+    keep the old rate; :func:`ganmpc_jax.train.train_step` calls this first, so the
+    :class:`~ganmpc_jax.config.HParams` given to each step are the ones used.
+
+    Args:
+      opt_state: the state from ``make_optimizer(...).init``.
+      lr: the learning rate, a float or ``()`` array.
+      clip: the maximum global gradient norm.
+
+    Returns:
+      The state, with dtypes kept (so it can be a ``lax.scan`` carry).
+    """
+    hp = dict(opt_state.hyperparams)
+    hp["learning_rate"] = jnp.asarray(lr, jnp.result_type(hp["learning_rate"]))
+    hp["max_norm"] = jnp.asarray(clip, jnp.result_type(hp["max_norm"]))
+    return opt_state._replace(hyperparams=hp)

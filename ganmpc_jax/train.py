@@ -29,6 +29,7 @@ from __future__ import annotations
 import functools
 from typing import Any, Callable, NamedTuple
 
+import chex
 import jax
 import jax.numpy as jnp
 import optax
@@ -225,7 +226,8 @@ def train_step(state: TrainState, models: Models, hparams: HParams, physics, dat
     filled = count * L
     dyn_optim = losses.make_optimizer(hparams.lr_dyn, hparams.clip)
     dyn, dyn_opt, dyn_loss = _fit(
-        lambda p, b: losses.dynamics_loss(p, b, models.dynamics), state.dyn, dyn_optim, state.dyn_opt,
+        lambda p, b: losses.dynamics_loss(p, b, models.dynamics), state.dyn, dyn_optim,
+        losses.set_hyperparams(state.dyn_opt, hparams.lr_dyn, hparams.clip),
         lambda k: _transitions(buffer_obs, buffer_actions, jax.random.randint(k, (B,), 0, filled), L),
         k_dyn, cfg.n_dyn * _steps_per_epoch(filled, B))
     metrics["dyn_loss"] = dyn_loss
@@ -244,6 +246,7 @@ def train_step(state: TrainState, models: Models, hparams: HParams, physics, dat
     if cfg.algo == "gan-mpc":
         fake_states, _ = generated(state.cost)
         fake_states = jax.lax.stop_gradient(fake_states)
+        chex.assert_equal_shape([fake_states, real_states])  # trace-time: (B/2, P, n) both
 
         # 4. Discriminator update (logistic loss + R1 on the demonstrator's windows).
         batch = losses.DiscriminatorBatch(real_states, fake_states)
@@ -254,7 +257,8 @@ def train_step(state: TrainState, models: Models, hparams: HParams, physics, dat
             updates, disc_opt = gan_optim.update(grads, disc_opt, disc)
             return optax.apply_updates(disc, updates), disc_opt
 
-        disc, disc_opt = jax.lax.fori_loop(0, cfg.disc_steps, disc_body, (state.disc, state.disc_opt))
+        disc_opt0 = losses.set_hyperparams(state.disc_opt, hparams.lr, hparams.clip)
+        disc, disc_opt = jax.lax.fori_loop(0, cfg.disc_steps, disc_body, (state.disc, disc_opt0))
         _, dm = losses.discriminator_loss(disc, batch, models.discriminator, hparams.r1)
         metrics.update(dm)
         state = state.replace(disc=disc, disc_opt=disc_opt)
@@ -281,8 +285,9 @@ def train_step(state: TrainState, models: Models, hparams: HParams, physics, dat
         updates, cost_opt = gan_optim.update(grads, cost_opt, cost)
         return optax.apply_updates(cost, updates), cost_opt, loss
 
+    cost_opt0 = losses.set_hyperparams(state.cost_opt, hparams.lr, hparams.clip)
     new_cost, cost_opt, g_loss = jax.lax.fori_loop(0, cfg.gen_steps, gen_body,
-                                                   (state.cost, state.cost_opt, jnp.float32(0)))
+                                                   (state.cost, cost_opt0, jnp.float32(0)))
     cost = losses.polyak(state.cost, new_cost, hparams.polyak)
     metrics["gen_loss"] = g_loss
     metrics["cost_alpha"] = jax.nn.sigmoid(cost.alpha_logit)

@@ -70,10 +70,12 @@ def test_existing_run_is_not_overwritten(run_dir, pendulum_demo_file, capsys):
     assert (run_dir / "config.json").read_text() == before
 
 
-def test_eval_command_reevaluates(run_dir, capsys):
-    assert cli.main(["eval", str(run_dir), "--episodes", "2"]) == 0
-    ev = json.loads((run_dir / "eval.json").read_text())
-    assert ev["checkpoint"] == 2 and ev["episodes"] == 2
+def test_eval_command_reevaluates_and_keeps_the_training_record(run_dir, capsys):
+    before = (run_dir / "eval.json").read_text()
+    assert cli.main(["eval", str(run_dir), "--episodes", "2", "--seed", "7"]) == 0
+    assert (run_dir / "eval.json").read_text() == before  # the training-time record stays
+    ev = json.loads((run_dir / "eval-2-7-2.json").read_text())
+    assert ev["checkpoint"] == 2 and ev["episodes"] == 2 and ev["seed"] == 7
     assert "relative reward" in capsys.readouterr().out
 
 
@@ -103,14 +105,33 @@ def test_load_policy_drives_dm_control(run_dir):
     (["train", "--task", "pendulum", "--bogus-flag"], "--bogus-flag"),
     (["train", "--task", "pendulum", "--demos", "/nonexistent/demos.npz"], "not found"),
     (["eval", "/nonexistent/run"], "not a run folder"),
+    (["eval", "/nonexistent/run", "--episodes", "0"], "--episodes must be >= 1"),
+    (["train", "--task", "pendulum", "--out", "{tmp}/a-file/r"], "not a writable folder"),
 ])
 def test_bad_input_is_one_line_exit_2(argv, needle, capsys, tmp_path):
-    if argv[0] == "train":
+    (tmp_path / "a-file").write_text("")
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+    if argv[0] == "train" and "--out" not in argv:
         argv = argv + ["--out", str(tmp_path / "r")]
     assert cli.main(argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and needle in err[0], err
     assert not (tmp_path / "r" / "config.json").exists()
+
+
+def test_every_override_flag_has_help_with_its_default():
+    parser = cli._parser()
+    train = next(a for a in parser._subparsers._group_actions[0].choices.values() if a.prog.endswith("train"))
+    group = next(g for g in train._action_groups if g.title.startswith("overrides"))
+    assert len(group._group_actions) >= 30
+    for action in group._group_actions:
+        assert action.help and "default" in action.help and len(action.help) > 25, action.option_strings
+
+
+def test_default_run_folders_keep_presets_apart():
+    paper = cli._default_out("pendulum", "gan-mpc", {"pole_mass": 3.0}, 0)
+    smoke = cli._default_out("pendulum", "gan-mpc", {"pole_mass": 3.0}, 0, "smoke")
+    assert paper.name == "pendulum_gan-mpc_pole_mass3_s0" and smoke.name == "pendulum_gan-mpc_pole_mass3_s0_smoke"
 
 
 def test_bad_input_from_a_shell_has_no_traceback(tmp_path):

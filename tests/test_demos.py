@@ -32,9 +32,31 @@ def test_round_trip_and_metadata(tmp_path):
         d.take(1, 6)
 
 
-def test_missing_file_names_the_path_and_the_fix(tmp_path):
-    with pytest.raises(demos.DemoError, match="not found.*ganmpc-jax demos --task cheetah"):
+def test_missing_file_names_the_path_and_the_fix(tmp_path, monkeypatch):
+    # A user's own path: the path and the format, not a claim that nothing is shipped.
+    with pytest.raises(demos.DemoError, match="not found.*cheetah.npz.*README") as e:
         demos.load("cheetah", tmp_path / "cheetah.npz")
+    assert "shipped" not in str(e.value)
+    # The shipped set missing (a broken install): how to record one.
+    monkeypatch.setattr(demos, "DATA_DIR", tmp_path)
+    with pytest.raises(demos.DemoError, match="not found.*ganmpc-jax demos --task cheetah --expert"):
+        demos.load("cheetah")
+
+
+def test_a_users_npz_without_sidecar_loads_with_derived_metadata(tmp_path):
+    arrays = _arrays()
+    path = tmp_path / "mine.npz"
+    np.savez(path, **arrays)
+    d = demos.load("pendulum", path)
+    np.testing.assert_allclose(d.obs, arrays["obs"])
+    meta = d.metadata
+    assert meta["sidecar"] is False and meta["num_demos"] == 3 and meta["num_steps"] == 5
+    np.testing.assert_allclose(meta["returns"], arrays["rewards"].sum(axis=1), rtol=1e-6)
+    assert meta["algorithm"] == "unknown" and meta["task"] == "pendulum"
+    # Still validated: a wrong shape is refused with the field named.
+    np.savez(path, **dict(arrays, actions=arrays["actions"][:, :-1]))
+    with pytest.raises(demos.DemoError, match="actions"):
+        demos.load("pendulum", path)
 
 
 def test_corrupt_file_is_caught_by_the_checksum(tmp_path):

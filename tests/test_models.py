@@ -205,6 +205,25 @@ def test_next_state_shapes_and_horizon_is_iterated_apply():
 # --------------------------------------------------------------------------- cost
 
 
+def test_small_output_init_starts_the_learned_term_near_zero_with_live_gradients():
+    """cost_init_scale: the learned term starts at scale^2 of the Glorot start; gradients stay nonzero."""
+    stats = NormStats(jnp.zeros(N), jnp.ones(N))
+    x, u, target = jnp.array([0.3, -0.2, 0.5]), jnp.zeros(M), jnp.array([1.0, 0.0, -1.0])
+    key = jax.random.key(3)
+    learned_terms = {}
+    for scale in (1.0, 0.01):
+        model = make_cost(CostConfig(N, M, T, hidden=SMALL, out_init_scale=scale))
+        learned = model.init(key)
+        params = bind_cost_params(learned, target, stats)
+        learned_terms[scale] = float(model.terms(x, u, jnp.int32(T), params).learned)
+        grads = jax.grad(lambda lp: model.cost(x, u, jnp.int32(T), params._replace(learned=lp)))(learned)
+        assert max(float(jnp.abs(g).max()) for g in jax.tree.leaves(grads.net)) > 0.0
+    # Same hidden layers (same key), output kernel scaled by 0.01: the squared norm scales by 1e-4.
+    np.testing.assert_allclose(learned_terms[0.01], 1e-4 * learned_terms[1.0], rtol=1e-3)
+    with pytest.raises(ValueError, match="out_init_scale"):
+        CostConfig(N, M, T, out_init_scale=0.0)
+
+
 def _cost_setup(target=None, mask=None, hidden=SMALL, activation="relu"):
     model, learned = _init(make_cost, CostConfig(N, M, T, hidden=hidden, activation=activation))
     stats = NormStats(jnp.array([0.0, 1.0, -1.0]), jnp.array([1.0, 2.0, 0.5]))

@@ -92,8 +92,11 @@ def test_vmap_of_train_over_seeds_equals_separate_runs(setup, run):
     for i, (s, m) in enumerate([(state0, metrics0), (state1, metrics1)]):
         for k in m:
             np.testing.assert_allclose(bmetrics[k][i], m[k], rtol=2e-4, atol=2e-5, err_msg=k)
+        # The learned cost's output layer starts near zero (cost_init_scale), so some of its
+        # gradients are near Adam's eps and float32 reordering under vmap moves their steps by a
+        # fraction of one step (lr 1e-3 x (1 - polyak) = 1e-4 here): compare to 2e-5.
         for a, b in zip(jax.tree.leaves(s.cost), jax.tree.leaves(jax.tree.map(lambda x: x[i], bstate.cost))):
-            np.testing.assert_allclose(b, a, rtol=2e-4, atol=2e-6)
+            np.testing.assert_allclose(b, a, rtol=2e-4, atol=2e-5)
     assert not np.allclose(metrics0["rollout_return"], metrics1["rollout_return"]) or \
         not np.allclose(metrics0["dyn_loss"], metrics1["dyn_loss"])  # the seeds really differ
 
@@ -108,6 +111,25 @@ def test_hyperparameters_are_traced_not_static(setup, run):
     assert fns.step._cache_size() == before
     diff = jax.tree.map(lambda a, b: float(jnp.max(jnp.abs(a - b))), ref.cost, new.cost)
     assert max(jax.tree.leaves(diff)) > 0  # the new values were used
+
+
+def test_a_changed_learning_rate_between_steps_takes_effect(setup, run):
+    """The rates in HParams are the ones used at each step, not those the optimiser state was
+    initialised with (optax.inject_hyperparams keeps them in the state)."""
+    cfg, hp, models, data, physics = setup
+    fns, (state, _) = run
+
+    def moved(h):
+        new, _ = fns.step(state, h, physics, data)
+        dc = max(jax.tree.leaves(jax.tree.map(lambda a, b: float(jnp.max(jnp.abs(a - b))), state.cost, new.cost)))
+        dd = max(jax.tree.leaves(jax.tree.map(lambda a, b: float(jnp.max(jnp.abs(a - b))), state.dyn, new.dyn)))
+        return dc, dd
+
+    tiny_cost, tiny_dyn = moved(hp.replace(lr=1e-30, lr_dyn=1e-30))
+    big_cost, big_dyn = moved(hp.replace(lr=1e-2, lr_dyn=1e-2))
+    # Polyak mixing 0.9 old + 0.1 old rounds by at most a few float32 ulps of O(1) weights.
+    assert tiny_cost < 1e-6 and tiny_dyn < 1e-12, (tiny_cost, tiny_dyn)
+    assert big_cost > 1e-4 and big_dyn > 1e-4, (big_cost, big_dyn)
 
 
 SLOW = pytest.mark.skipif(not __import__("os").environ.get("GANMPC_SLOW_TESTS"),

@@ -11,7 +11,7 @@ With ``z(.) = (. - mean_x) / std_x`` (the demonstrator's observation statistics)
 
     d_t       = || M (z(x_t) - z(g_t)) ||^2                         engineered distance
     learned   = || f_phi([z(x_T), M z(g_T)]) ||^2                   learned terminal cost
-    stage     = (1 - alpha) * state_weight * d_t + action_weight * ||u_t||^2
+    stage     = (1 - alpha) * state_weight * d_t + action_weight * ||u_t - r_t||^2
     terminal  = gamma * ((1 - alpha) * d_T + alpha * learned)
 
 ``f_phi`` is an MLP with 4 hidden layers of 128 (ReLU), the paper's "cost model
@@ -91,6 +91,12 @@ class CostConfig:
       activation: its hidden activation (paper: ReLU).
       terminal_out_dim: output width of the terminal-cost MLP; ``None`` means ``n``.
       alpha_init: initial relative weight of the learned term, in ``(0, 1)``.
+      out_init_scale: scale of the terminal MLP's output-layer initialisation relative to
+        Glorot-uniform. The default 0.01 starts the learned term near zero (about 1e-4 of a plain
+        Glorot start), so the MPC begins as the engineered tracking MPC; with 1.0 (plain Glorot,
+        the paper's literal reading) a random terminal cost of the size of the engineered one
+        steers the first plans (measured in BENCHMARKS.md: pendulum swing-up 0.000 relative reward
+        at pole mass 3 versus 0.104 for tracking alone).
     """
 
     obs_dim: int
@@ -100,6 +106,7 @@ class CostConfig:
     activation: str = "relu"
     terminal_out_dim: int | None = None
     alpha_init: float = 0.5
+    out_init_scale: float = 0.01
 
     def __post_init__(self) -> None:
         check_dim(self.obs_dim, "CostConfig.obs_dim")
@@ -111,6 +118,8 @@ class CostConfig:
             check_dim(self.terminal_out_dim, "CostConfig.terminal_out_dim")
         if not 0.0 < self.alpha_init < 1.0:
             raise ValueError(f"CostConfig.alpha_init must lie in (0, 1), got {self.alpha_init!r}")
+        if not (isinstance(self.out_init_scale, (int, float)) and 0.0 < self.out_init_scale <= 1.0):
+            raise ValueError(f"CostConfig.out_init_scale must lie in (0, 1], got {self.out_init_scale!r}")
 
 
 class LearnedCostParams(NamedTuple):
@@ -136,6 +145,9 @@ class CostParams(NamedTuple):
       gamma: ``()`` terminal cost weight (paper: 1).
       state_weight: ``()`` weight of the stage distance.
       action_weight: ``()`` weight of the action penalty.
+      action_ref: ``(m,)`` or ``(T, m)`` reference ``r_t`` of the action penalty
+        ``||u_t - r_t||^2``: zeros (a plain effort penalty) or the MPC's initial guess (a
+        penalty on departing from the BC plan).
     """
 
     learned: LearnedCostParams
@@ -145,6 +157,7 @@ class CostParams(NamedTuple):
     gamma: jax.Array
     state_weight: jax.Array
     action_weight: jax.Array
+    action_ref: jax.Array
 
 
 class CostTerms(NamedTuple):
@@ -190,6 +203,7 @@ def bind_cost_params(
     gamma: float | jax.Array = 1.0,
     state_weight: float | jax.Array = 1.0,
     action_weight: float | jax.Array = DEFAULT_ACTION_WEIGHT,
+    action_ref: jax.Array | None = None,
 ) -> CostParams:
     """Assembles a :class:`CostParams` with the defaults filled in.
 
@@ -201,6 +215,7 @@ def bind_cost_params(
       gamma: terminal cost weight.
       state_weight: stage-distance weight.
       action_weight: action-penalty weight.
+      action_ref: ``(m,)`` or ``(T, m)`` reference of the action penalty; ``None`` is zero.
 
     Returns:
       The ``CostParams``; scalars become ``()`` arrays of the target's dtype.
@@ -213,6 +228,9 @@ def bind_cost_params(
     mask = jnp.ones((n,), dtype) if mask is None else jnp.asarray(mask, dtype)
     if mask.shape != (n,):
         raise ValueError(f"mask must have shape ({n},), got {mask.shape}")
+    action_ref = jnp.zeros((), dtype) if action_ref is None else jnp.asarray(action_ref, dtype)
+    if action_ref.ndim > 2:
+        raise ValueError(f"action_ref must have shape (m,) or (T, m), got {action_ref.shape}")
     return CostParams(
         learned=learned,
         target=target.astype(dtype),
@@ -221,6 +239,7 @@ def bind_cost_params(
         gamma=jnp.asarray(gamma, dtype),
         state_weight=jnp.asarray(state_weight, dtype),
         action_weight=jnp.asarray(action_weight, dtype),
+        action_ref=action_ref,
     )
 
 
@@ -235,7 +254,7 @@ def make_cost(config: CostConfig) -> CostModel:
     """
     n, horizon = config.obs_dim, config.horizon
     out = n if config.terminal_out_dim is None else config.terminal_out_dim
-    net = MLP(hidden=config.hidden, out=out, activation=config.activation)
+    net = MLP(hidden=config.hidden, out=out, activation=config.activation, out_scale=config.out_init_scale)
     alpha_logit0 = math.log(config.alpha_init) - math.log1p(-config.alpha_init)
 
     def init(key: jax.Array) -> LearnedCostParams:
@@ -262,7 +281,13 @@ def make_cost(config: CostConfig) -> CostModel:
         z_x = normalize(stats, x)
         z_goal = params.mask * normalize(stats, goal)
         distance = jnp.sum((params.mask * z_x - z_goal) ** 2)
-        action = jnp.sum(u**2)
+        ref = params.action_ref
+        if ref.ndim == 2:
+            if ref.shape != (horizon, config.action_dim):
+                raise ValueError(f"a per-step action_ref must have shape (T, m) = ({horizon}, "
+                                 f"{config.action_dim}), got {ref.shape}")
+            ref = ref[jnp.clip(t, 0, horizon - 1)]
+        action = jnp.sum((u - ref) ** 2)
         features = net.apply(params.learned.net, jnp.concatenate([z_x, z_goal]))
         learned = jnp.sum(features**2)
         alpha = jax.nn.sigmoid(params.learned.alpha_logit)

@@ -60,11 +60,15 @@ class MLP(nn.Module):
       hidden: widths of the hidden layers.
       out: width of the output layer.
       activation: a key of :data:`ACTIVATIONS`.
+      out_scale: the output layer's Glorot-uniform kernel scaled by this factor (1 = plain
+        Glorot); a small value starts the network's output near zero without zeroing its
+        gradients.
     """
 
     hidden: tuple[int, ...]
     out: int
     activation: str = "relu"
+    out_scale: float = 1.0
 
     @nn.compact
     def __call__(self, x: jax.Array) -> jax.Array:
@@ -72,4 +76,6 @@ class MLP(nn.Module):
         act = ACTIVATIONS[self.activation]
         for i, width in enumerate(self.hidden):
             x = act(nn.Dense(width, kernel_init=glorot_uniform, name=f"hidden_{i}")(x))
-        return nn.Dense(self.out, kernel_init=glorot_uniform, name="out")(x)
+        out_init = glorot_uniform if self.out_scale == 1.0 else nn.initializers.variance_scaling(
+            self.out_scale**2, "fan_avg", "uniform")
+        return nn.Dense(self.out, kernel_init=out_init, name="out")(x)

@@ -1,0 +1,183 @@
+#!/usr/bin/env python
+"""Where does a GAN-MPC imitator lose reward? Each part measured apart, after initialisation.
+
+For one task and imitator physics this pre-trains the models (Algorithm 1's initialisation, as
+``ganmpc-jax train`` does), then measures on TRAINING seeds (evaluation seeds stay for the tables):
+
+  * ``bc``          the BC policy alone (the MPC's initial guess);
+  * ``mpc-track``   the MPC with the engineered cost only (learned term's weight forced to ~0):
+                    iLQR over the learned dynamics towards N_Psi's targets;
+  * ``mpc-init``    the MPC as the GAN starts it (learned terminal term at its initial weight);
+  * the learned dynamics' open-loop error on the imitator's own transitions (BC episodes in the
+    imitator's env): normalised RMSE after 1, 5 and H steps of the recorded actions.
+
+Each policy is rolled out for ``--episodes`` x ``--length`` steps in the real MJX env of the
+imitator. Prints one JSON line per measurement (and a summary), e.g.
+
+    python bin/diagnose.py --task pendulum --physics pole_mass=3 --episodes 8
+
+``--disc-probe RUN_DIR`` asks instead whether the GAN's data carry any signal: for a trained run it
+fits a FRESH discriminator (Adam, ``--probe-lr``, ``--probe-steps``) to tell demonstrator windows of
+P states from (a) the generator's windows in the learned model from the same first states, and (b)
+windows of the imitator's own episodes in the real env (the replay set), and reports the accuracy
+on held-out windows. Chance (0.5) on (a) means no discriminator can give the generator a gradient.
+
+    python bin/diagnose.py --disc-probe runs/p3
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ganmpc_jax import config as cfg_lib, demos as demos_lib, envs
+from ganmpc_jax.agent import env_rollouts, make_models
+from ganmpc_jax.train import compiled, demo_data, policy_of
+
+
+def _physics(text):
+    out = {}
+    for item in filter(None, (text or "").split(",")):
+        k, v = item.split("=")
+        out[k] = v if k == "broken_ankle" else float(v)
+    return out
+
+
+def dynamics_error(models, policy, obs, actions, horizons):
+    """Normalised RMSE of the learned model rolled open-loop along recorded (obs, actions)."""
+    stats = policy.obs_stats
+    E, T1, n = obs.shape
+    T = T1 - 1
+    H = max(horizons)
+    starts = jnp.arange(0, T - H, 7)
+
+    def from_start(ep, t0):
+        acts = jax.lax.dynamic_slice_in_dim(actions[ep], t0, H)
+        def step(x, u):
+            nxt = models.dynamics.apply(policy.dyn, x, u)
+            return nxt, nxt
+        _, xs = jax.lax.scan(step, obs[ep, t0], acts)
+        true = jax.lax.dynamic_slice_in_dim(obs[ep], t0 + 1, H)
+        return (xs - true) / stats.std
+
+    errs = jax.vmap(lambda ep: jax.vmap(lambda t0: from_start(ep, t0))(starts))(jnp.arange(E))
+    errs = np.asarray(errs)  # (E, S, H, n)
+    return {f"dyn_rmse_{h}": float(np.sqrt(np.mean(errs[:, :, h - 1] ** 2))) for h in horizons}
+
+
+def disc_probe(run_dir, lr, steps, seed=0):
+    import optax
+
+    from ganmpc_jax import losses
+    from ganmpc_jax.agent import make_generator
+    from ganmpc_jax.runs import load_state
+    from ganmpc_jax.train import _demo_windows
+
+    _, models, hparams, _, data, step, state = load_state(run_dir)
+    cfg = models.config
+    P = cfg.gen_len
+    policy = policy_of(state, hparams)
+    k_win, k_init, k_test, k_buf = jax.random.split(jax.random.PRNGKey(seed), 4)
+    real, _ = _demo_windows(k_win, data, 2 * cfg.batch_size, P)
+    fake = jax.jit(jax.vmap(make_generator(models), in_axes=(None, 0)))(policy, real[:, 0])[0]
+    count = int(state.buffer_count)
+    buf = state.buffer_obs[:count]
+    r = jax.random.randint(k_buf, (2 * cfg.batch_size,), 0, count)
+    t = jax.random.randint(jax.random.fold_in(k_buf, 1), (2 * cfg.batch_size,), 0, cfg.traj_len - P + 2)
+    env_windows = jax.vmap(lambda i, j: jax.lax.dynamic_slice_in_dim(buf[i], j, P))(r, t)
+    out = {"run": str(run_dir), "checkpoint": step, "P": P, "lr": lr, "steps": steps}
+    half = cfg.batch_size
+    for name, other in (("generator", fake), ("imitator_env", env_windows)):
+        disc = models.discriminator.init(k_init, policy.obs_stats, jnp.asarray(models.mask))
+        opt = optax.adam(lr)
+        batch = losses.DiscriminatorBatch(real[:half], other[:half])
+        test = losses.DiscriminatorBatch(real[half:], other[half:])
+
+        @jax.jit
+        def fit(disc):
+            def body(carry, _):
+                d, o = carry
+                g = jax.grad(lambda p: losses.discriminator_loss(p, batch, models.discriminator, 0.0)[0])(d)
+                u, o = opt.update(g, o, d)
+                return (optax.apply_updates(d, u), o), None
+            return jax.lax.scan(body, (disc, opt.init(disc)), None, length=steps)[0][0]
+
+        disc = fit(disc)
+        _, m_train = losses.discriminator_loss(disc, batch, models.discriminator, 0.0)
+        _, m_test = losses.discriminator_loss(disc, test, models.discriminator, 0.0)
+        gap = float(jnp.sqrt(jnp.mean(((batch.real - batch.fake)
+                                       / policy.obs_stats.std) ** 2)))
+        out[name] = dict(train_accuracy=float(m_train["disc_accuracy"]), test_accuracy=float(m_test["disc_accuracy"]),
+                         normalised_rms_gap_to_real=gap)
+    print(json.dumps(out), flush=True)
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    p.add_argument("--task", default="pendulum")
+    p.add_argument("--physics", default="", help="e.g. pole_mass=3 (comma separated)")
+    p.add_argument("--seed", type=int, default=100, help="training seed (tuning seeds: >= 100)")
+    p.add_argument("--episodes", type=int, default=8)
+    p.add_argument("--length", type=int, default=1000)
+    p.add_argument("--set", default="", help="config overrides, e.g. ilqr_iterations=20,horizon=10")
+    p.add_argument("--variants", default="bc,mpc-track,mpc-init")
+    p.add_argument("--disc-probe", metavar="RUN_DIR", help="probe a trained run's GAN data instead")
+    p.add_argument("--probe-lr", type=float, default=1e-3)
+    p.add_argument("--probe-steps", type=int, default=500)
+    args = p.parse_args()
+    if args.disc_probe:
+        return disc_probe(args.disc_probe, args.probe_lr, args.probe_steps)
+
+    overrides = {}
+    for item in filter(None, args.set.split(",")):
+        k, v = item.split("=")
+        d0 = getattr(cfg_lib.TrainConfig(), k, 0.0)
+        overrides[k] = v if isinstance(d0, str) else type(d0)(float(v)) if k in cfg_lib.STATIC_KEYS else float(v)
+    physics = _physics(args.physics)
+    config, hparams = cfg_lib.resolve(args.task, "gan-mpc", "paper", overrides)
+    data = demo_data(demos_lib.load(args.task), config)
+    models = make_models(config)
+    physics_params = envs.physics_params(args.task, **physics)
+    t0 = time.time()
+    state = compiled(models).init(jax.random.PRNGKey(args.seed), hparams, data)
+    jax.block_until_ready(state)
+    print(json.dumps(dict(stage="init", wall_s=round(time.time() - t0, 1))), flush=True)
+    policy = policy_of(state, hparams)
+    demo_ret = float(data.demo_return)
+    eval_key = jax.random.PRNGKey(500_000 + args.seed)  # a tuning seed, apart from evaluation seeds
+
+    bc_models = make_models(config.__class__(**{**config.__dict__, "algo": "bc"}))
+    results = {}
+    for variant in args.variants.split(","):
+        t0 = time.time()
+        if variant == "bc":
+            fn, pol = compiled(bc_models).evaluate, policy
+        elif variant == "mpc-track":
+            fn = compiled(models).evaluate
+            pol = policy._replace(cost=policy.cost._replace(alpha_logit=jnp.float32(-30.0)))
+        elif variant == "mpc-init":
+            fn, pol = compiled(models).evaluate, policy
+        else:
+            raise SystemExit(f"unknown variant {variant!r}")
+        returns = np.asarray(fn(eval_key, pol, physics_params, args.episodes, args.length))
+        rec = dict(variant=variant, physics=physics, mean=float(returns.mean()), std=float(returns.std()),
+                   relative=float(returns.mean() / demo_ret), returns=returns.round(1).tolist(),
+                   wall_s=round(time.time() - t0, 1), overrides=overrides, seed=args.seed)
+        results[variant] = rec
+        print(json.dumps(rec), flush=True)
+
+    # The learned model on the imitator's own transitions (BC episodes in the imitator's env).
+    obs, actions, _ = jax.jit(lambda k: env_rollouts(bc_models, policy, physics_params, k, 4, 500))(
+        jax.random.PRNGKey(700_000 + args.seed))
+    err = dynamics_error(models, policy, obs, actions, (1, 5, config.horizon))
+    print(json.dumps(dict(stage="dynamics_on_imitator_bc_episodes", physics=physics, **err)), flush=True)
+    print("summary: " + ", ".join(f"{k} {v['relative']:.3f}" for k, v in results.items()), flush=True)
+
+
+if __name__ == "__main__":
+    main()
