@@ -135,7 +135,11 @@ def _parser() -> argparse.ArgumentParser:
     x.add_argument("--task", required=True, choices=TASKS)
     x.add_argument("--out", type=pathlib.Path, required=True)
     x.add_argument("--seed", type=int, default=0)
-    x.add_argument("--num-timesteps", type=int, help="override the task's default budget")
+    x.add_argument("--num-timesteps", type=int, help="override the task's default budget (env steps)")
+    x.add_argument("--num-evals", type=int, default=20,
+                   help="evaluations (each saves a checkpoint; the best is kept; default 20)")
+    x.add_argument("--time-limit", type=float, metavar="SECONDS",
+                   help="stop at the first evaluation after this many seconds and keep the best policy so far")
 
     d = sub.add_parser("demos", help="record demonstrations with a trained demonstrator")
     d.add_argument("--task", required=True, choices=TASKS)
@@ -355,17 +359,32 @@ def cmd_expert(args) -> int:
         raise CliError(f"{args.out} already holds an expert; choose another --out")
     if args.num_timesteps is not None and args.num_timesteps < 1:
         raise CliError(f"--num-timesteps must be >= 1, got {args.num_timesteps}")
+    if args.num_evals < 2:
+        raise CliError(f"--num-evals must be >= 2, got {args.num_evals}")
+    if args.time_limit is not None and not (math.isfinite(args.time_limit) and args.time_limit > 0):
+        raise CliError(f"--time-limit must be a number of seconds > 0, got {args.time_limit}")
+    try:
+        args.out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise CliError(f"--out {args.out} is not a writable folder: {e.strerror or e}") from None
     overrides = {"num_timesteps": args.num_timesteps} if args.num_timesteps else {}
+    total = args.num_timesteps or experts.EXPERT_SETTINGS[args.task]["num_timesteps"]
     t0 = time.time()
 
     def progress(step, metrics):
+        el = time.time() - t0
         ret = metrics.get("eval/episode_reward", float("nan"))
-        print(f"[{time.time() - t0:7.1f}s] env steps {step:>9,d}  eval return {ret:7.1f}", file=sys.stderr, flush=True)
+        eta = f"{el / step * (total - step):6.0f}s" if step else "     ?"
+        print(f"[{el:7.1f}s] env steps {step:>9,d}/{total:,d}  ETA {eta}  eval return (deterministic) {ret:7.1f}"
+              f"  best {metrics.get('best_return', float('nan')):7.1f} at {metrics.get('best_step', 0):,d}",
+              file=sys.stderr, flush=True)
 
-    expert, info = experts.train(args.task, seed=args.seed, progress_fn=progress, **overrides)
+    expert, info = experts.train(args.task, seed=args.seed, progress_fn=progress, num_evals=args.num_evals,
+                                 time_limit=args.time_limit, checkpoint_dir=args.out / "checkpoints", **overrides)
     experts.save(args.out, expert)
-    print(f"expert saved to {args.out} ({info['env_steps']:,d} env steps, {info['wall_s']:.0f}s, "
-          f"last eval return {info['last_eval'].get('eval/episode_reward', float('nan')):.1f})")
+    note = " (stopped at --time-limit)" if info["stopped_early"] else ""
+    print(f"expert saved to {args.out}{note}: best evaluation {info['best_return']:.1f} at {info['env_steps']:,d} "
+          f"env steps, {info['wall_s']:.0f}s; brax's per-evaluation checkpoints in {info['checkpoint_dir']}")
     return 0
 
 

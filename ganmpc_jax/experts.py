@@ -26,24 +26,47 @@ from brax.envs.base import Wrapper
 
 from ganmpc_jax import envs
 
-# Per-task training settings that reached the issue's quality bars (see BENCHMARKS.md).
+# Per-task training settings (see BENCHMARKS.md for the runs that reached each task's bar).
+# ``q_layer_norm``: layer normalisation in the Q networks (brax's ``q_network_layer_norm``; the policy
+# network is unchanged, so saved demonstrators load as before). Pendulum swing-up never appeared
+# without it in 3M steps (evaluation return 0-125); with it, 817.6 at 2.58M steps. Cartpole reached
+# its bar (994.9) without it; cheetah reached 803.8 with it at 3.37M steps.
 EXPERT_SETTINGS: dict[str, dict[str, Any]] = {
     "cartpole": dict(algo="sac", num_timesteps=300_000, action_repeat=2, num_envs=64, batch_size=256,
-                     grad_updates_per_step=8, learning_rate=1e-3, discounting=0.99, hidden=(256, 256)),
-    "pendulum": dict(algo="sac", num_timesteps=3_000_000, action_repeat=4, num_envs=128, batch_size=256,
-                     grad_updates_per_step=16, learning_rate=1e-3, discounting=0.99, hidden=(256, 256)),
-    "cheetah": dict(algo="sac", num_timesteps=3_000_000, action_repeat=1, num_envs=512, batch_size=512,
-                    grad_updates_per_step=64, learning_rate=1e-3, discounting=0.99, hidden=(256, 256)),
+                     grad_updates_per_step=8, learning_rate=1e-3, discounting=0.99, hidden=(256, 256),
+                     q_layer_norm=False),
+    "pendulum": dict(algo="sac", num_timesteps=3_000_000, action_repeat=4, num_envs=64, batch_size=256,
+                     grad_updates_per_step=8, learning_rate=1e-3, discounting=0.99, hidden=(256, 256),
+                     q_layer_norm=True),
+    "cheetah": dict(algo="sac", num_timesteps=4_000_000, action_repeat=1, num_envs=64, batch_size=256,
+                    grad_updates_per_step=8, learning_rate=1e-3, discounting=0.99, hidden=(256, 256),
+                    q_layer_norm=True),
 }
+
+
+class _TimeLimit(Exception):
+    """Raised from the progress callback to stop brax's training loop at ``time_limit``."""
+
+
+def _single_device_unpmap(v):
+    """brax's ``sac.train._unpmap`` returns shard views whose shardings differ from call to call,
+    so its evaluator recompiles at every evaluation (12 s for pendulum, 54 s for cheetah on a
+    2-core CPU instead of ~0.1 s and ~3 s); plain host-to-device copies compile once."""
+    return jax.tree.map(lambda x: jnp.asarray(np.asarray(x.addressable_shards[0].data).squeeze(0)), v)
 
 
 @contextlib.contextmanager
 def brax_compat():
-    """Provides ``jax.device_put_replicated`` (removed in jax 0.10) while brax trains.
+    """Provides ``jax.device_put_replicated`` (removed in jax 0.10) while brax trains, and an
+    ``_unpmap`` for brax's SAC that does not make its evaluator recompile (both restored after).
 
     Only the replicate-onto-devices behaviour brax needs: each leaf gets a new leading axis, one
     slice per device, sharded over those devices.
     """
+    from brax.training.agents.sac import train as sac_train
+
+    saved_unpmap = sac_train._unpmap
+    sac_train._unpmap = _single_device_unpmap
     had = hasattr(jax, "device_put_replicated")
     if not had:
         def device_put_replicated(x, devices):
@@ -56,6 +79,7 @@ def brax_compat():
     try:
         yield
     finally:
+        sac_train._unpmap = saved_unpmap
         if not had:
             del jax.device_put_replicated
 
@@ -148,32 +172,57 @@ def _make_policy(config, params):
 
 
 def train(task: str, *, seed: int = 0, progress_fn: Callable[[int, dict], None] | None = None,
-          num_evals: int = 5, **overrides) -> tuple[Expert, dict]:
-    """Trains a demonstrator on ``envs.make(task)`` (default physics).
+          num_evals: int = 5, time_limit: float | None = None, checkpoint_dir: str | pathlib.Path | None = None,
+          **overrides) -> tuple[Expert, dict]:
+    """Trains a demonstrator on ``envs.make(task)`` (default physics) and returns its best policy.
+
+    For SAC, brax saves the policy at every evaluation (``checkpoint_dir``, a temporary folder by
+    default) and evaluates the DETERMINISTIC policy (the one demonstrations are recorded with; brax's
+    stochastic evaluation ranks checkpoints differently). The returned expert is the checkpoint with
+    the best evaluation, also when ``time_limit`` stops training early.
 
     Args:
       task: one of ``envs.TASKS``.
       seed: training seed.
-      progress_fn: called as ``progress_fn(env_steps, metrics)`` at each evaluation.
-      num_evals: evaluations during training (each costs one compile-free brax evaluation).
+      progress_fn: called as ``progress_fn(env_steps, metrics)`` at each evaluation; ``metrics``
+        holds ``eval/episode_reward``, ``best_return``, ``best_step`` and ``elapsed_s``.
+      num_evals: evaluations during training (each saves a checkpoint).
+      time_limit: seconds; training stops at the first evaluation after it (once one checkpoint
+        exists) and keeps the best so far.
+      checkpoint_dir: where brax's per-evaluation checkpoints go (kept); default a temporary folder.
       **overrides: entries of ``EXPERT_SETTINGS[task]`` to replace.
 
     Returns:
-      ``(expert, info)`` where ``info`` holds the training wall time, env steps and last eval.
+      ``(expert, info)`` where ``info`` holds the training wall time, env steps reached, the best
+      evaluation (``best_return``, ``best_step``), ``stopped_early`` and the last evaluation.
     """
+    import tempfile
+
     if task not in EXPERT_SETTINGS:
         raise ValueError(f"task must be one of {sorted(EXPERT_SETTINGS)}, got {task!r}")
     unknown = set(overrides) - set(EXPERT_SETTINGS[task])
     if unknown:
         raise ValueError(f"unknown expert setting(s) {sorted(unknown)}; allowed: {sorted(EXPERT_SETTINGS[task])}")
+    if time_limit is not None and not (time_limit > 0):
+        raise ValueError(f"time_limit must be > 0 seconds, got {time_limit!r}")
     s = {**EXPERT_SETTINGS[task], **overrides}
     env = envs.make(task)
     progress = progress_fn or (lambda *_: None)
+    ckpt_dir = pathlib.Path(checkpoint_dir or tempfile.mkdtemp(prefix=f"ganmpc-expert-{task}-")).absolute()
     last: dict = {}
+    best = {"return": -np.inf, "step": None}
+    t0 = time.time()
 
     def _progress(step, metrics):
         last.update({k: float(v) for k, v in metrics.items() if np.ndim(v) == 0})
+        ret = last.get("eval/episode_reward", -np.inf)
+        # brax saves the checkpoint of a step just before evaluating it (none for the initial policy).
+        if ret > best["return"] and (ckpt_dir / f"{int(step):012d}").is_dir():
+            best.update({"return": ret, "step": int(step)})
+        last.update(best_return=float(best["return"]), best_step=best["step"] or 0, elapsed_s=time.time() - t0)
         progress(int(step), last)
+        if time_limit is not None and time.time() - t0 > time_limit and best["step"] is not None:
+            raise _TimeLimit  # only once a checkpoint exists to keep
 
     common = dict(environment=env, num_timesteps=int(s["num_timesteps"]), episode_length=env.episode_length,
                   action_repeat=int(s["action_repeat"]), num_envs=int(s["num_envs"]),
@@ -181,36 +230,52 @@ def train(task: str, *, seed: int = 0, progress_fn: Callable[[int, dict], None] 
                   discounting=float(s["discounting"]), seed=seed, batch_size=int(s["batch_size"]),
                   num_evals=num_evals, normalize_observations=True, progress_fn=_progress,
                   wrap_env_fn=_full_reset_wrap)
-    t0 = time.time()
+    stopped = False
     with brax_compat():
         if s["algo"] == "sac":
+            from brax.training.agents.sac import checkpoint as sac_checkpoint
             from brax.training.agents.sac import networks as sac_networks
             from brax.training.agents.sac import train as sac
 
-            factory = functools.partial(sac_networks.make_sac_networks, hidden_layer_sizes=tuple(s["hidden"]))
-            _, params, _ = sac.train(**common, grad_updates_per_step=int(s["grad_updates_per_step"]),
-                                     # A buffer that never fills: brax's SAC copies a full buffer on insert.
-                                     max_replay_size=int(s["num_timesteps"]) // int(s["action_repeat"]),
-                                     min_replay_size=min(8192, int(s["num_timesteps"]) // 10),
-                                     network_factory=factory)
+            factory = functools.partial(sac_networks.make_sac_networks, hidden_layer_sizes=tuple(s["hidden"]),
+                                        q_network_layer_norm=bool(s.get("q_layer_norm", False)))
+            try:
+                _, params, _ = sac.train(**common, grad_updates_per_step=int(s["grad_updates_per_step"]),
+                                         # A buffer that never fills: brax's SAC copies a full buffer on insert.
+                                         max_replay_size=int(s["num_timesteps"]) // int(s["action_repeat"]),
+                                         min_replay_size=min(8192, int(s["num_timesteps"]) // 10),
+                                         network_factory=factory, deterministic_eval=True,
+                                         checkpoint_logdir=str(ckpt_dir))
+            except _TimeLimit:
+                stopped, params = True, None
+            if best["step"] is not None:
+                params = tuple(sac_checkpoint.load(ckpt_dir / f"{best['step']:012d}"))
+            elif params is None:
+                raise RuntimeError(f"time_limit={time_limit}s passed before the first evaluation: no policy kept")
         elif s["algo"] == "ppo":
             from brax.training.agents.ppo import networks as ppo_networks
             from brax.training.agents.ppo import train as ppo
 
             factory = functools.partial(ppo_networks.make_ppo_networks,
                                         policy_hidden_layer_sizes=tuple(s["hidden"]))
-            _, params, _ = ppo.train(**common, network_factory=factory, unroll_length=20,
-                                     num_minibatches=32, num_updates_per_batch=4, entropy_cost=1e-2)
+            try:
+                _, params, _ = ppo.train(**common, network_factory=factory, unroll_length=20,
+                                         num_minibatches=32, num_updates_per_batch=4, entropy_cost=1e-2)
+            except _TimeLimit:
+                raise RuntimeError("time_limit is supported for SAC only (PPO keeps no checkpoints here)") from None
         else:
             raise ValueError(f"algo must be 'sac' or 'ppo', got {s['algo']!r}")
     wall = time.time() - t0
-    params = jax.tree.map(np.asarray, params)
+    params = jax.tree.map(np.asarray, tuple(params))
+    steps = int(best["step"]) if best["step"] is not None else int(s["num_timesteps"])
     config = dict(task=task, algo=s["algo"], hidden=list(s["hidden"]), normalize_observations=True,
                   observation_size=env.observation_size, action_size=env.action_size,
-                  action_repeat=int(s["action_repeat"]), seed=seed, training_steps=int(s["num_timesteps"]),
+                  action_repeat=int(s["action_repeat"]), seed=seed, training_steps=steps,
                   settings={k: (list(v) if isinstance(v, tuple) else v) for k, v in s.items()},
                   train_wall_s=wall, device=str(jax.devices()[0].device_kind), jax=jax.__version__)
-    return Expert(task, params, config), dict(wall_s=wall, env_steps=int(s["num_timesteps"]), last_eval=last)
+    info = dict(wall_s=wall, env_steps=steps, last_eval=last, best_return=float(best["return"]),
+                best_step=best["step"], stopped_early=stopped, checkpoint_dir=str(ckpt_dir))
+    return Expert(task, params, config), info
 
 
 SHIPPED_DIR = pathlib.Path(__file__).parent / "data" / "experts"

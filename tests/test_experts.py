@@ -60,3 +60,24 @@ def test_save_load_round_trip_and_record(tmp_path):
 def test_unknown_setting_is_refused():
     with pytest.raises(ValueError, match="unknown expert setting"):
         experts.train("pendulum", num_envz=3)
+
+
+@pytest.mark.slow
+def test_tiny_sac_run_keeps_its_best_checkpoint_and_stops_at_the_time_limit(tmp_path):
+    """brax SAC at a tiny budget: deterministic evaluations, a checkpoint per evaluation, the best
+    one returned; a time limit stops at the first checkpointed evaluation after it."""
+    seen = []
+    tiny = dict(num_timesteps=4096, num_envs=8, batch_size=32, grad_updates_per_step=1, hidden=(16, 16))
+    expert, info = experts.train("pendulum", seed=0, num_evals=3, checkpoint_dir=tmp_path / "ck",
+                                 progress_fn=lambda step, m: seen.append((step, m["eval/episode_reward"])), **tiny)
+    saved = sorted(p.name for p in (tmp_path / "ck").iterdir() if p.name.isdigit())
+    assert len(saved) == 2 and not info["stopped_early"]
+    evaluated = {step: ret for step, ret in seen if f"{step:012d}" in saved}
+    best_step = max(evaluated, key=evaluated.get)
+    assert info["best_step"] == best_step and info["best_return"] == pytest.approx(evaluated[best_step])
+    assert expert.config["training_steps"] == best_step and expert.config["settings"]["q_layer_norm"] is True
+    experts.save(tmp_path / "e", expert)
+    obs = jnp.array([0.3, -0.9, 0.5])
+    np.testing.assert_allclose(experts.load(tmp_path / "e").policy()(obs), expert.policy()(obs), rtol=1e-6)
+    _, info = experts.train("pendulum", seed=0, num_evals=3, time_limit=1e-3, checkpoint_dir=tmp_path / "ck2", **tiny)
+    assert info["stopped_early"] and len([p for p in (tmp_path / "ck2").iterdir() if p.name.isdigit()]) == 1
