@@ -95,7 +95,11 @@ SHIPPED = [t for t in envs.TASKS if demos.default_path(t).is_file()]
 
 
 @pytest.mark.skipif(not SHIPPED, reason="no demonstrations shipped yet")
-@pytest.mark.parametrize("task", SHIPPED)
+def _slow_cheetah(tasks):  # the cheetah's MJX compile is the heavy part: run with -m slow
+    return [pytest.param(t, marks=pytest.mark.slow) if t == "cheetah" else t for t in tasks]
+
+
+@pytest.mark.parametrize("task", _slow_cheetah(SHIPPED))
 def test_shipped_demos_are_real_transitions(task):
     """From recorded qpos/qvel, the recorded action gives the recorded reward and next state."""
     d = demos.load(task)
@@ -127,7 +131,7 @@ SHIPPED_EXPERTS = [t for t in SHIPPED if (__import__("ganmpc_jax.experts").exper
 
 
 @pytest.mark.skipif(not SHIPPED_EXPERTS, reason="no demonstrator shipped yet")
-@pytest.mark.parametrize("task", SHIPPED_EXPERTS)
+@pytest.mark.parametrize("task", _slow_cheetah(SHIPPED_EXPERTS))
 def test_shipped_expert_reproduces_a_recorded_return(task):
     from ganmpc_jax import experts
 

@@ -420,6 +420,7 @@ def settled_paper_cheetahs():
     return states, p, {k: np.asarray(x) for k, x in want.items()}
 
 
+@pytest.mark.slow
 def test_cheetah_reset_matches_dm_control_settling():
     """From dm_control's own joint draw, our 200-step settling reaches dm_control's initial state."""
     states, _, want = settled_paper_cheetahs()

@@ -275,6 +275,7 @@ def test_implicit_gradients_match_finite_differences(bounded):
     _assert_tree_close(grads, _central_fd(f, theta), rtol=1e-5)
 
 
+@pytest.mark.slow
 def test_unrolled_gradient_agrees_with_implicit():
     x0, cp, dp = _nl_problem()
     theta = (x0, cp, dp, *_bounds(True))

@@ -156,6 +156,7 @@ def _pendulum_env():
         pytest.skip(f"envs.make('pendulum') is not available yet: {err}")
 
 
+@pytest.mark.slow
 def test_pendulum_swing_up_with_true_mjx_dynamics():
     env = _pendulum_env()
     if env is None:

@@ -77,6 +77,7 @@ def test_discriminator_loss_falls_on_fixed_data(setup, run):
     assert curve[-1] < curve[0] - 0.05, curve
 
 
+@pytest.mark.slow
 def test_vmap_of_train_over_seeds_equals_separate_runs(setup, run):
     """``jax.vmap(train)`` over two seeds equals init + steps run for each seed on its own."""
     cfg, hp, models, data, physics = setup
