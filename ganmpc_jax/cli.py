@@ -84,7 +84,10 @@ def _parser() -> argparse.ArgumentParser:
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--out", type=pathlib.Path, help="run folder (default runs/<task>_<algo>_<physics>_s<seed>)")
     t.add_argument("--preset", default="paper", choices=sorted(PRESETS),
-                   help="paper: the paper's settings (default); smoke: every stage at tiny sizes")
+                   help="paper: the paper's Table A.4 with our measured choices where it is silent or its "
+                        "literal reading fails (default; BENCHMARKS.md); paper-literal: Algorithm 1 read "
+                        "literally (1 GAN step each at lr 1e-5, Glorot terminal cost, effort penalty); "
+                        "smoke: every stage at tiny sizes")
     t.add_argument("--resume", action="store_true", help="continue the run in --out from its newest checkpoint")
     t.add_argument("--demos", type=pathlib.Path, help="demonstration .npz (default: the shipped set of --task)")
     t.add_argument("--no-eval", action="store_true", help="skip the final evaluation")
@@ -124,6 +127,19 @@ def _parser() -> argparse.ArgumentParser:
         allowed = "> 0" if key.startswith("lr") else "[0, 1)" if key == "polyak" else ">= 0"
         h.add_argument("--" + key.replace("_", "-"), type=float,
                        help=f"{docs.get(key, '')} (a finite number {allowed}; default {default:g})")
+
+    r = sub.add_parser("reproduce", help="the paper's table of a task, cell by cell (resumable): "
+                       "results/<table>.json, .md and .png")
+    r.add_argument("--table", required=True, choices=TASKS)
+    r.add_argument("--algos", default="bc,l2-mpc-sa,l2-mpc-s,gan-mpc",
+                   help="comma separated, of bc, l2-mpc-sa, l2-mpc-s, gan-mpc, gan-mpc-partial (cheetah's "
+                        "partially observed demonstrator; added for --table cheetah when gan-mpc is asked)")
+    r.add_argument("--seeds", type=int, default=3, help="training seeds per cell, trained in one vmapped call (default 3)")
+    r.add_argument("--preset", default="paper", choices=sorted(PRESETS))
+    r.add_argument("--variants", help="only these rows, by the paper's labels, e.g. P1,P3 or 'P3 C2.5 D1.5'")
+    r.add_argument("--eval-episodes", type=int, help="evaluation episodes per seed (default: the preset's; paper 50)")
+    r.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results"), help="default results/")
+    r.add_argument("--no-resume", action="store_true", help="rerun cells already in <out>/<table>.json")
 
     e = sub.add_parser("eval", help="re-evaluate a run folder's newest checkpoint (writes "
                        "eval-<checkpoint>-<seed>-<episodes>.json; the training-time eval.json stays)")
@@ -213,17 +229,13 @@ def _evaluate(models, policy, physics_params, seed, episodes, length, demo_retur
     import jax
     import numpy as np
 
+    from ganmpc_jax import evaluate
     from ganmpc_jax.train import compiled
 
     t0 = time.time()
     returns = np.asarray(compiled(models).evaluate(jax.random.PRNGKey(seed), policy, physics_params,
                                                    int(episodes), int(length)))
-    wall = time.time() - t0
-    mean, std, demo = float(returns.mean()), float(returns.std()), float(demo_return)
-    # The relative reward is undefined for a demonstrator that earned nothing.
-    rel = (mean / demo, std / demo) if demo > 0 else (None, None)
-    return dict(mean=mean, std=std, episodes=int(episodes), length=int(length), returns=returns.tolist(),
-                demonstrator_return=demo, relative_reward=rel[0], relative_std=rel[1], seed=int(seed), wall_s=wall)
+    return evaluate.record(returns, float(demo_return), seed=seed, length=length, wall_s=time.time() - t0)
 
 
 def _rel(result) -> str:
@@ -321,7 +333,9 @@ def cmd_train(args) -> int:
         return 0
     print(f"training done in {train_wall:.1f}s; evaluating {config.eval_episodes} episodes of "
           f"{config.eval_len} steps", file=sys.stderr)
-    result = _evaluate(models, policy_of(state, hparams), physics_params, 1_000_000 + args.seed,
+    from ganmpc_jax.evaluate import eval_seed
+
+    result = _evaluate(models, policy_of(state, hparams), physics_params, eval_seed(args.seed),
                        config.eval_episodes, config.eval_len, data.demo_return)
     result.update(train_wall_s=train_wall, checkpoint=config.n_mpc,
                   date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"))
@@ -329,6 +343,39 @@ def cmd_train(args) -> int:
     print(f"return {result['mean']:.1f} +- {result['std']:.1f} over {result['episodes']} episodes; "
           f"relative reward {_rel(result)} (demonstrator {result['demonstrator_return']:.1f}); "
           f"total {time.time() - t0:.1f}s")
+    return 0
+
+
+def cmd_reproduce(args) -> int:
+    from ganmpc_jax import reproduce
+
+    algos = [a.strip() for a in args.algos.split(",") if a.strip()]
+    bad = [a for a in algos if a not in reproduce.ALGOS]
+    if bad:
+        raise CliError(f"--algos: unknown {bad}; allowed {list(reproduce.ALGOS)}")
+    if args.table == "cheetah" and "gan-mpc" in algos and "gan-mpc-partial" not in algos:
+        algos.append("gan-mpc-partial")
+    if args.seeds < 1:
+        raise CliError(f"--seeds must be >= 1, got {args.seeds}")
+    if args.eval_episodes is not None and args.eval_episodes < 1:
+        raise CliError(f"--eval-episodes must be >= 1, got {args.eval_episodes}")
+    variants = [v.strip() for v in args.variants.split(",")] if args.variants else None
+    known = [reproduce.label(args.table, row["physics"]) for row in reproduce.table_rows(args.table)]
+    if variants and any(v not in known for v in variants):
+        raise CliError(f"--variants: unknown {[v for v in variants if v not in known]}; the {args.table} table has {known}")
+    try:
+        args.out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise CliError(f"--out {args.out} is not a writable folder: {e.strerror or e}") from None
+    overrides = {"eval_episodes": args.eval_episodes} if args.eval_episodes else {}
+    t0 = time.time()
+    log = lambda s: print(f"[{time.time() - t0:7.1f}s] {s}", file=sys.stderr, flush=True)  # noqa: E731
+    records = reproduce.reproduce(args.table, algos=algos, seeds=args.seeds, out=args.out, preset=args.preset,
+                                  overrides=overrides, variants=variants, resume=not args.no_resume, log=log)
+    text = reproduce.write_markdown(args.table, records, args.out / f"{args.table}.md")
+    reproduce.write_chart(args.table, records, args.out / f"{args.table}.png")
+    print(text)
+    print(f"wrote {args.out / (args.table + '.json')}, .md and .png in {time.time() - t0:.0f}s", file=sys.stderr)
     return 0
 
 
@@ -422,7 +469,8 @@ def main(argv: list[str] | None = None) -> int:
 
     try:
         args = _parser().parse_args(argv)
-        return {"train": cmd_train, "eval": cmd_eval, "expert": cmd_expert, "demos": cmd_demos}[args.command](args)
+        return {"train": cmd_train, "eval": cmd_eval, "expert": cmd_expert, "demos": cmd_demos,
+                "reproduce": cmd_reproduce}[args.command](args)
     except CliError as e:
         print(f"ganmpc-jax: error: {e}", file=sys.stderr)
         return 2

@@ -48,7 +48,8 @@ class TrainConfig:
       activation: hidden activation of the dynamics and cost MLPs (paper: relu).
       ilqr_iterations: iLQR budget per solve (ours: 10; the authors allow up to 100).
       bc_epochs / ns_epochs: epochs of the BC and N_Psi fits (ours).
-      disc_steps / gen_steps: discriminator / generator Adam steps per iteration (Algorithm 1: 1 each).
+      disc_steps / gen_steps: discriminator / generator Adam steps per iteration (ours: 200 and 10;
+        Algorithm 1 reads as one each, with which the discriminator stays at chance).
       eval_episodes / eval_len: final evaluation (paper: 50 rollouts of 1000 steps).
       state_mask: ``None`` or ``"partial"`` (cheetah: positions and rootx velocity only).
       cost_init_scale: output-layer initialisation of the learned terminal cost relative to
@@ -82,14 +83,14 @@ class TrainConfig:
     ilqr_iterations: int = 10
     bc_epochs: int = 20
     ns_epochs: int = 20
-    disc_steps: int = 1
-    gen_steps: int = 1
+    disc_steps: int = 200
+    gen_steps: int = 10
     eval_episodes: int = 50
     eval_len: int = 1000
     state_mask: str | None = None
     cost_init_scale: float = 0.01
-    action_ref: str = "zero"
-    gen_rollout: str = "receding"
+    action_ref: str = "guess"
+    gen_rollout: str = "plan"
 
     def __post_init__(self):
         if self.task not in TASKS:
@@ -134,17 +135,19 @@ class HParams:
     """Traced hyperparameters (each a float scalar; batch them with a leading axis to sweep).
 
     Attributes:
-      lr: learning rate of the cost (generator) and discriminator (paper: 1e-5).
+      lr: learning rate of the cost (generator) and discriminator (ours: 1e-3; the paper's 1e-5
+        leaves the discriminator at chance: BENCHMARKS.md).
       lr_dyn / lr_bc / lr_ns: learning rates of the dynamics, BC and N_Psi fits (ours: 1e-3; with
         the paper's 1e-5 two pre-training epochs leave the dynamics model untrained).
       clip: global gradient-norm clipping of every Adam (ours: 1.0).
       r1: R1 penalty weight on real samples (ours: 1.0).
       polyak: share of the previous generator parameters kept after each update (the authors' 0.9).
       gamma: terminal cost weight (paper: 1).
-      action_weight: weight of the engineered action penalty (ours: 0.01).
+      action_weight: weight of the engineered action penalty (ours: 0.3, measured against the BC
+        guess, see ``TrainConfig.action_ref``).
     """
 
-    lr: jax.Array | float = 1e-5
+    lr: jax.Array | float = 1e-3
     lr_dyn: jax.Array | float = 1e-3
     lr_bc: jax.Array | float = 1e-3
     lr_ns: jax.Array | float = 1e-3
@@ -152,7 +155,7 @@ class HParams:
     r1: jax.Array | float = 1.0
     polyak: jax.Array | float = 0.9
     gamma: jax.Array | float = 1.0
-    action_weight: jax.Array | float = 0.01
+    action_weight: jax.Array | float = 0.3
 
     def validate(self) -> "HParams":
         """Checks concrete values: finite, learning rates > 0, polyak in [0, 1). Returns self."""
@@ -185,7 +188,12 @@ PRESETS: dict[str, dict[str, Any]] = {
     "smoke": dict(num_demos=4, traj_len=40, n_pre=1, n_dyn=1, n_mpc=2, horizon=5, gen_len=5,
                   batch_size=8, dyn_hidden=(32, 32), cost_hidden=(32, 32), policy_hidden=(32, 32),
                   next_state_hidden=(32, 32), disc_hidden=16, ilqr_iterations=3, bc_epochs=2,
-                  ns_epochs=2, eval_episodes=4, eval_len=50),
+                  ns_epochs=2, disc_steps=5, gen_steps=2, eval_episodes=4, eval_len=50),
+    # The paper read literally where it is silent or where our measured choices differ (see
+    # BENCHMARKS.md, "Choices"): Glorot terminal cost, effort penalty, Algorithm 1's one step each
+    # at lr 1e-5, receding-horizon generator rollouts.
+    "paper-literal": dict(lr=1e-5, disc_steps=1, gen_steps=1, gen_rollout="receding", action_ref="zero",
+                          action_weight=0.01, cost_init_scale=1.0),
 }
 
 

@@ -1,0 +1,245 @@
+"""The paper's result tables (A.1 cartpole, A.2 pendulum, A.3 cheetah), cell by cell.
+
+A cell is one imitator (a physics variant) x one algorithm. All training seeds of a cell train and
+are evaluated in ONE compiled call (``jax.vmap`` over seeds of ``train`` + ``evaluate``); training
+seed ``s`` is evaluated with ``PRNGKey(eval_seed(s))``, disjoint from every training key. The
+imitators and the paper's numbers come from the task's ``configs/<task>.json`` (``table``).
+
+Each finished cell is appended to ``<out>/<table>.json`` at once, so an interrupted table resumes
+where it stopped (``resume=True`` skips cells already recorded with the same settings). A record::
+
+    {variant, label, algo, observed ("full" | "partial"), mean, std (of the per-seed means),
+     seed_means, seeds, episodes, length, demonstrator_return, paper: [mean, std] | null,
+     preset, overrides, wall_s, device, versions, date}
+
+``write_markdown`` and ``write_chart`` turn the records into ``<table>.md`` (ours beside the
+paper's, marked where ours is below) and ``<table>.png``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import datetime
+import functools
+import importlib.metadata
+import importlib.resources
+import json
+import pathlib
+import time
+from typing import Any, Callable
+
+import jax
+import numpy as np
+
+from ganmpc_jax import config as config_lib, demos as demos_lib, envs
+from ganmpc_jax.agent import make_models
+from ganmpc_jax.evaluate import eval_seed
+from ganmpc_jax.train import demo_data, evaluate, policy_of, train
+
+__all__ = ["ALGOS", "Cell", "cells", "label", "run_cell", "reproduce", "write_markdown", "write_chart"]
+
+ALGOS = ("bc", "l2-mpc-sa", "l2-mpc-s", "gan-mpc", "gan-mpc-partial")
+
+
+def table_rows(task: str) -> list[dict]:
+    """``[{physics, paper: {algo: [mean, std]}}]`` of the task's paper table (configs/<task>.json)."""
+    text = importlib.resources.files("ganmpc_jax.configs").joinpath(f"{task}.json").read_text()
+    return json.loads(text)["table"]["rows"]
+
+
+def label(task: str, physics: dict) -> str:
+    """The paper's name of an imitator: ``P3``, ``P3 C2.5 D1.5``, ``M2 F0 B1``."""
+    if task == "pendulum":
+        return f"P{physics.get('pole_mass', 1.0):g}"
+    if task == "cartpole":
+        return " ".join(f"{k}{physics.get(n, 1.0):g}" for k, n in (("P", "pole_mass"), ("C", "cart_mass"), ("D", "cart_size")))
+    a = physics.get("broken_ankle")
+    return f"M{physics.get('torso_mass', 1.0):g} F{0 if a == 'front' else 1} B{0 if a == 'back' else 1}"
+
+
+@dataclasses.dataclass(frozen=True)
+class Cell:
+    task: str
+    algo: str  # one of ALGOS; "gan-mpc-partial" is GAN-MPC with the partial state mask (cheetah)
+    physics: tuple  # sorted (keyword, value) pairs
+    paper: tuple | None
+
+    @property
+    def label(self) -> str:
+        return label(self.task, dict(self.physics))
+
+    @property
+    def observed(self) -> str:
+        return "partial" if self.algo == "gan-mpc-partial" else "full"
+
+
+def cells(task: str, algos, variants=None) -> list[Cell]:
+    """The table's cells for ``algos`` (rows in the paper's order), optionally only the rows whose
+    label is in ``variants`` (e.g. ``["P1", "P3"]``)."""
+    out = []
+    for row in table_rows(task):
+        physics = tuple(sorted(row["physics"].items()))
+        if variants and label(task, row["physics"]) not in variants:
+            continue
+        for algo in algos:
+            if algo == "gan-mpc-partial" and task != "cheetah":
+                continue
+            paper = row["paper"].get(algo)
+            out.append(Cell(task, algo, physics, tuple(paper) if paper else None))
+    return out
+
+
+def _versions() -> dict:
+    out = {}
+    for pkg in ("jax", "jaxlib", "flax", "optax", "mujoco", "mujoco-mjx", "brax"):
+        try:
+            out[pkg] = importlib.metadata.version(pkg)
+        except importlib.metadata.PackageNotFoundError:
+            pass
+    return out
+
+
+@functools.lru_cache(maxsize=16)
+def _seeds_fn(models):
+    """``(train_keys (S,), eval_keys (S,), hparams, physics, data) -> (returns (S, E), metrics)``,
+    jitted once per configuration: every imitator (physics is traced) of a table reuses it."""
+    cfg = models.config
+
+    def one(key, eval_key, hp, physics, data):
+        state, metrics = train(key, models, hp, physics, data)
+        returns = evaluate(eval_key, models, policy_of(state, hp), physics,
+                           episodes=cfg.eval_episodes, length=cfg.eval_len)
+        return returns, metrics
+
+    return jax.jit(jax.vmap(one, in_axes=(0, 0, None, None, None)))
+
+
+def run_cell(cell: Cell, *, seeds: int, preset: str = "paper", overrides: dict | None = None,
+             demos=None) -> dict:
+    """Trains and evaluates ``seeds`` imitators of one cell in one compiled, vmapped call."""
+    over = dict(overrides or {})
+    algo = cell.algo
+    if algo == "gan-mpc-partial":
+        algo, over["state_mask"] = "gan-mpc", "partial"
+    cfg, hp = config_lib.resolve(cell.task, algo, preset, over)
+    data = demo_data(demos if demos is not None else demos_lib.load(cell.task), cfg)
+    models = make_models(cfg)
+    physics = envs.physics_params(cell.task, **dict(cell.physics))
+    train_keys = jax.numpy.stack([jax.random.PRNGKey(s) for s in range(seeds)])
+    eval_keys = jax.numpy.stack([jax.random.PRNGKey(eval_seed(s)) for s in range(seeds)])
+
+    t0 = time.time()
+    returns, metrics = _seeds_fn(models)(train_keys, eval_keys, hp, physics, data)
+    returns = np.asarray(returns, np.float64)  # (seeds, episodes)
+    wall = time.time() - t0
+    demo = float(data.demo_return)
+    if not demo > 0:
+        raise ValueError(f"the demonstrations' mean return over {cfg.eval_len} steps is {demo}: the relative "
+                         "reward is undefined; use a longer eval_len or other demonstrations")
+    seed_means = returns.mean(axis=1) / demo
+    return dict(
+        variant=dict(cell.physics), label=cell.label, algo=cell.algo, observed=cell.observed,
+        mean=float(seed_means.mean()), std=float(seed_means.std()), seed_means=seed_means.tolist(),
+        returns=returns.tolist(), episode_std=float((returns / demo).std(axis=1).mean()), seeds=list(range(seeds)),
+        episodes=int(cfg.eval_episodes), length=int(cfg.eval_len), demonstrator_return=demo,
+        paper=list(cell.paper) if cell.paper else None, preset=preset,
+        overrides=json.loads(json.dumps(overrides or {})),
+        metrics_last={k: np.asarray(v)[:, -1].tolist() for k, v in metrics.items()},
+        wall_s=wall, device=str(jax.devices()[0].device_kind), versions=_versions(),
+        date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"))
+
+
+def _same_settings(rec: dict, cell: Cell, seeds: int, preset: str, overrides: dict) -> bool:
+    as_json = lambda x: json.loads(json.dumps(x))  # noqa: E731  (tuples in overrides are lists on disk)
+    return (rec.get("algo") == cell.algo and rec.get("variant") == as_json(dict(cell.physics))
+            and rec.get("preset") == preset and len(rec.get("seeds", [])) == seeds
+            and as_json(rec.get("overrides", {})) == as_json(overrides or {}))
+
+
+def reproduce(task: str, *, algos, seeds: int, out: pathlib.Path, preset: str = "paper",
+              overrides: dict | None = None, variants=None, resume: bool = True, demos=None,
+              log: Callable[[str], None] = lambda s: None) -> list[dict]:
+    """Runs every cell of ``task``'s table not yet in ``<out>/<task>.json``; returns all records.
+
+    ``demos`` (a :class:`ganmpc_jax.demos.Demos`) defaults to the task's shipped set."""
+    out = pathlib.Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / f"{task}.json"
+    records: list[dict] = json.loads(path.read_text()) if path.is_file() else []
+    todo = cells(task, algos, variants)
+    demos = demos if demos is not None else demos_lib.load(task)
+    for i, cell in enumerate(todo):
+        if resume and any(_same_settings(r, cell, seeds, preset, overrides or {}) for r in records):
+            log(f"[{i + 1}/{len(todo)}] {cell.label} {cell.algo}: already recorded, skipped")
+            continue
+        log(f"[{i + 1}/{len(todo)}] {cell.label} {cell.algo}: {seeds} seed(s) in one compiled call ...")
+        rec = run_cell(cell, seeds=seeds, preset=preset, overrides=overrides, demos=demos)
+        records = [r for r in records if not _same_settings(r, cell, seeds, preset, overrides or {})] + [rec]
+        tmp = path.with_name(path.name + ".tmp")
+        tmp.write_text(json.dumps(records, indent=1))
+        tmp.replace(path)
+        paper = f" (paper {rec['paper'][0]:.3f})" if rec["paper"] else ""
+        log(f"[{i + 1}/{len(todo)}] {cell.label} {cell.algo}: {rec['mean']:.3f} +- {rec['std']:.3f}{paper} "
+            f"in {rec['wall_s']:.0f}s")
+    return records
+
+
+def write_markdown(task: str, records: list[dict], path: pathlib.Path) -> str:
+    """``<table>.md``: per imitator and algorithm, ours (mean +- std over seeds) | paper's; a ``*``
+    marks a cell where ours is below the paper's mean."""
+    algos = [a for a in ALGOS if any(r["algo"] == a for r in records)]
+    rows = []
+    for row in table_rows(task):
+        lab = label(task, row["physics"])
+        cells_ = []
+        for a in algos:
+            rec = next((r for r in records if r["label"] == lab and r["algo"] == a), None)
+            paper = row["paper"].get(a)
+            ref = f" \\| {paper[0]:.3f}" if paper else ""
+            if rec is None:
+                cells_.append(f"not run{ref}")
+                continue
+            mark = "*" if paper and rec["mean"] < paper[0] else ""
+            cells_.append(f"{rec['mean']:.3f} +- {rec['std']:.3f}{mark}{ref}")
+        rows.append(f"| {lab} | " + " | ".join(cells_) + " |")
+    any_rec = records[0] if records else {}
+    head = (f"# {task}: relative reward, ours (mean +- std over {len(any_rec.get('seeds', []))} training seeds, "
+            f"{any_rec.get('episodes', '?')} evaluation episodes each) \\| the paper's\n\n"
+            f"`*` ours below the paper's mean. Device {any_rec.get('device', '?')}, jax "
+            f"{any_rec.get('versions', {}).get('jax', '?')}, preset {any_rec.get('preset', '?')}.\n\n")
+    text = head + "| imitator | " + " | ".join(algos) + " |\n|---|" + "---|" * len(algos) + "\n" + "\n".join(rows) + "\n"
+    pathlib.Path(path).write_text(text)
+    return text
+
+
+def write_chart(task: str, records: list[dict], path: pathlib.Path) -> None:
+    """``<table>.png``: bars per imitator and algorithm, ours (solid, whiskers = std over seeds)
+    next to the paper's (hatched)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    algos = [a for a in ALGOS if any(r["algo"] == a for r in records)]
+    labels = [label(task, row["physics"]) for row in table_rows(task)]
+    fig, ax = plt.subplots(figsize=(max(6, 1.6 * len(labels) * max(1, len(algos)) / 2), 4))
+    width = 0.8 / max(1, 2 * len(algos))
+    for j, a in enumerate(algos):
+        ours = [next((r for r in records if r["label"] == lab and r["algo"] == a), None) for lab in labels]
+        paper = [row["paper"].get(a) for row in table_rows(task)]
+        x = np.arange(len(labels)) + (2 * j) * width
+        ax.bar(x, [r["mean"] if r else 0 for r in ours], width, yerr=[r["std"] if r else 0 for r in ours],
+               label=f"{a} (ours)", color=f"C{j}")
+        ax.bar(x + width, [p[0] if p else 0 for p in paper], width, yerr=[p[1] if p else 0 for p in paper],
+               label=f"{a} (paper)", color=f"C{j}", alpha=0.4, hatch="//")
+    ax.set_xticks(np.arange(len(labels)) + width * (len(algos) - 0.5), labels)
+    ax.set_ylabel("relative reward")
+    ax.set_title(f"{task}: ours vs the paper")
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def summary_rows(records: list[dict]) -> list[dict[str, Any]]:
+    return [dict(label=r["label"], algo=r["algo"], mean=r["mean"], std=r["std"], paper=r["paper"]) for r in records]

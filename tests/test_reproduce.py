@@ -1,0 +1,66 @@
+"""The table reproduction at tiny sizes: records, resume, the markdown and the chart; evaluation's
+relative reward and seed separation."""
+
+import json
+
+import numpy as np
+import pytest
+
+from ganmpc_jax import cli, demos, evaluate, reproduce
+
+TINY = dict(num_demos=4, traj_len=20, n_pre=1, n_dyn=1, n_mpc=1, horizon=3, gen_len=3, batch_size=4,
+            dyn_hidden=(16, 16), cost_hidden=(16, 16), policy_hidden=(16,), next_state_hidden=(16,),
+            disc_hidden=8, ilqr_iterations=2, bc_epochs=1, ns_epochs=1, eval_episodes=3, eval_len=10)
+
+
+def test_relative_reward_and_eval_seeds():
+    assert evaluate.relative_reward([400.0, 600.0], 800.0) == (pytest.approx(0.625), pytest.approx(0.125))
+    assert evaluate.relative_reward([1.0], 0.0) == (None, None)
+    rec = evaluate.record(np.array([1.0, 3.0]), 4.0, seed=5, length=10, wall_s=0.1)
+    assert rec["relative_reward"] == pytest.approx(0.5) and rec["episodes"] == 2 and rec["returns"] == [1.0, 3.0]
+    assert evaluate.eval_seed(0) != 0 and evaluate.eval_seed(3) - evaluate.eval_seed(0) == 3
+
+
+def test_cells_come_from_the_task_config():
+    labels = [c.label for c in reproduce.cells("cartpole", ["bc"])]
+    assert labels == ["P1 C1 D1", "P3 C1 D1", "P2 C2 D1.5", "P3 C2.5 D1.5"]
+    ch = reproduce.cells("cheetah", ["gan-mpc", "gan-mpc-partial"], variants=["M2 F0 B1"])
+    assert [(c.algo, c.observed) for c in ch] == [("gan-mpc", "full"), ("gan-mpc-partial", "partial")]
+    assert ch[0].paper == (0.136, 0.055) and dict(ch[0].physics) == {"torso_mass": 2.0, "broken_ankle": "front"}
+    assert [c.paper for c in reproduce.cells("pendulum", ["gan-mpc"], ["P3"])] == [(0.553, 0.245)]
+
+
+def test_a_tiny_table_records_resumes_and_renders(tmp_path):
+    from conftest import record_test_demos
+
+    d = demos.load("cartpole", record_test_demos(tmp_path / "d" / "cartpole.npz", task="cartpole"))
+    logs = []
+    rows = ["P1 C1 D1", "P3 C2.5 D1.5"]
+    recs = reproduce.reproduce("cartpole", algos=["bc"], seeds=2, out=tmp_path, preset="smoke", overrides=TINY,
+                               variants=rows, demos=d, log=logs.append)
+    assert [(r["label"], r["algo"]) for r in recs] == [(rows[0], "bc"), (rows[1], "bc")]
+    for r in recs:
+        assert len(r["seed_means"]) == 2 and r["seeds"] == [0, 1] and r["episodes"] == 3
+        assert r["mean"] == pytest.approx(np.mean(r["seed_means"])) and r["std"] == pytest.approx(np.std(r["seed_means"]))
+        for key in ("variant", "observed", "demonstrator_return", "wall_s", "device", "versions", "date"):
+            assert key in r
+        assert np.all(np.asarray(r["returns"]) > 0)  # cartpole's reward is positive at every step
+    assert json.loads((tmp_path / "cartpole.json").read_text()) == json.loads(json.dumps(recs))
+    again = reproduce.reproduce("cartpole", algos=["bc"], seeds=2, out=tmp_path, preset="smoke", overrides=TINY,
+                                variants=rows, demos=d, log=logs.append)
+    assert json.loads(json.dumps(again)) == json.loads(json.dumps(recs)) and sum("skipped" in s for s in logs) == 2  # resumed: nothing rerun
+    md = reproduce.write_markdown("cartpole", recs, tmp_path / "cartpole.md")
+    assert "| P3 C2.5 D1.5 |" in md and "0.522" in md and "not run" in md  # paper BC there: 0.522
+    reproduce.write_chart("cartpole", recs, tmp_path / "cartpole.png")
+    assert (tmp_path / "cartpole.png").read_bytes()[:4] == b"\x89PNG"
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["reproduce", "--table", "pendulum", "--algos", "bc,nope"], "--algos"),
+    (["reproduce", "--table", "pendulum", "--variants", "P9"], "--variants"),
+    (["reproduce", "--table", "pendulum", "--seeds", "0"], "--seeds"),
+])
+def test_reproduce_bad_input_is_one_line(argv, needle, capsys, tmp_path):
+    assert cli.main(argv + ["--out", str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and needle in err[0], err
