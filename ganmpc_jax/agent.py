@@ -142,6 +142,32 @@ def make_actor(models: Models) -> Callable[[Policy, jax.Array], jax.Array]:
     return lambda policy, obs: plan(policy, obs).us[0]
 
 
+def make_episode_chunks(models: Models):
+    """``(start, advance)``: :func:`env_rollouts`' episodes in pieces, for progress on long runs.
+
+    ``start(key, physics, num) -> states`` draws the ``num`` initial states exactly as
+    :func:`env_rollouts` does; ``advance(policy, states, physics, steps) -> (states, rewards (num,
+    steps))`` runs ``steps`` more control steps. Chaining ``advance`` calls gives the same
+    trajectories as one :func:`env_rollouts` call with the same key.
+    """
+    env, act = models.env, make_actor(models)
+
+    def start(key, physics, num):
+        return jax.vmap(lambda k: env.reset(k, physics=physics))(jax.random.split(key, num))
+
+    def advance(policy, states, physics, steps):
+        def episode(state):
+            def step(state, _):
+                nxt = env.step(state, act(policy, state.obs), physics=physics)
+                return nxt, nxt.reward
+
+            return jax.lax.scan(step, state, None, length=steps)
+
+        return jax.vmap(episode)(states)
+
+    return start, advance
+
+
 def env_rollouts(models: Models, policy: Policy, physics, key: jax.Array, num: int, length: int):
     """``num`` episodes of ``length`` steps in the real env with the policy (vmapped).
 

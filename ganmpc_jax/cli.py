@@ -226,16 +226,31 @@ def _write_json(path: pathlib.Path, obj) -> None:
 
 
 def _evaluate(models, policy, physics_params, seed, episodes, length, demo_return) -> dict:
+    """The evaluation in about ten pieces, with a progress bar whose ETA leaves compilation out."""
     import jax
     import numpy as np
 
     from ganmpc_jax import evaluate
     from ganmpc_jax.train import compiled
 
+    fns = compiled(models)
+    episodes, length = int(episodes), int(length)
+    chunk = next(c for c in range(max(1, length // 10), length + 1) if length % c == 0)
     t0 = time.time()
-    returns = np.asarray(compiled(models).evaluate(jax.random.PRNGKey(seed), policy, physics_params,
-                                                   int(episodes), int(length)))
-    return evaluate.record(returns, float(demo_return), seed=seed, length=length, wall_s=time.time() - t0)
+    states = fns.eval_start(jax.random.PRNGKey(seed), physics_params, episodes)
+    advance = fns.eval_advance.lower(policy, states, physics_params, chunk).compile()  # compile apart
+    compile_s = time.time() - t0
+    print(f"evaluation: {episodes} episodes x {length} steps; compiled in {compile_s:.1f}s", file=sys.stderr)
+    bar = _Progress(length, "evaluating")
+    rewards = []
+    for done in range(chunk, length + 1, chunk):
+        states, r = advance(policy, states, physics_params)
+        rewards.append(np.asarray(r))
+        bar.update(done, "steps")
+    returns = np.concatenate(rewards, axis=1).sum(axis=1)
+    result = evaluate.record(returns, float(demo_return), seed=seed, length=length, wall_s=time.time() - t0)
+    result["compile_s"] = compile_s
+    return result
 
 
 def _rel(result) -> str:
@@ -308,12 +323,14 @@ def cmd_train(args) -> int:
     from tensorboardX import SummaryWriter
 
     writer = SummaryWriter(str(out))
-    bar = _Progress(config.n_mpc, "training")
-    bar.update(start)
+    t_c = time.time()
+    step_fn = fns.step.lower(state, hparams, physics_params, data).compile()  # compile apart from the ETA
+    print(f"training iteration compiled in {time.time() - t_c:.1f}s", file=sys.stderr)
+    bar = _Progress(config.n_mpc - start, "training")
     with open(out / "metrics.jsonl", "a") as log:
         for it in range(start, config.n_mpc):
             t_it = time.time()
-            state, metrics = fns.step(state, hparams, physics_params, data)
+            state, metrics = step_fn(state, hparams, physics_params, data)
             metrics = {k: float(v) for k, v in jax.device_get(metrics).items()}
             metrics.update(iteration=it + 1, wall_s=time.time() - t_it)
             if not all(math.isfinite(v) for v in metrics.values()):
@@ -325,7 +342,7 @@ def cmd_train(args) -> int:
                 writer.add_scalar(k, v, it + 1)
             checkpoint.save(ckpt_dir, it + 1, state)
             note = " ".join(f"{k}={metrics[k]:.3g}" for k in ("rollout_return", "disc_loss", "gen_loss") if k in metrics)
-            bar.update(it + 1, note)
+            bar.update(it + 1 - start, note)
     writer.close()
     train_wall = time.time() - t0
     if args.no_eval:

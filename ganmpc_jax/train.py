@@ -36,7 +36,7 @@ import optax
 from flax import struct
 
 from ganmpc_jax import losses
-from ganmpc_jax.agent import Models, Policy, env_rollouts, make_generator
+from ganmpc_jax.agent import Models, Policy, env_rollouts, make_episode_chunks, make_generator
 from ganmpc_jax.config import HParams, TrainConfig
 from ganmpc_jax.normalize import NormStats, fit_stats, fit_transition_stats
 
@@ -327,20 +327,27 @@ class Compiled(NamedTuple):
       init: ``init(key, hparams, data) -> TrainState``.
       step: ``step(state, hparams, physics, data) -> (state, metrics)``.
       evaluate: ``evaluate(key, policy, physics, episodes, length) -> returns`` (the last two static).
+      eval_start / eval_advance: the same evaluation in pieces (``agent.make_episode_chunks``;
+        ``episodes`` and ``steps`` static), so a caller can show progress.
     """
 
     init: Callable
     step: Callable
     evaluate: Callable
+    eval_start: Callable
+    eval_advance: Callable
 
 
 @functools.lru_cache(maxsize=32)
 def compiled(models: Models) -> Compiled:
     """The jitted init, step and evaluation of ``models``, built once per process and reused, so
     that a resumed run or a second evaluation in the same process is not traced again."""
+    start, advance = make_episode_chunks(models)
     return Compiled(
         init=jax.jit(lambda key, hparams, data: init_state(key, models, hparams, data)),
         step=jax.jit(lambda state, hparams, physics, data: train_step(state, models, hparams, physics, data)),
         evaluate=jax.jit(lambda key, policy, physics, episodes, length: evaluate(
             key, models, policy, physics, episodes=episodes, length=length), static_argnums=(3, 4)),
+        eval_start=jax.jit(start, static_argnums=(2,)),
+        eval_advance=jax.jit(advance, static_argnums=(3,)),
     )

@@ -140,3 +140,15 @@ def test_bad_input_from_a_shell_has_no_traceback(tmp_path):
     assert proc.returncode == 2
     lines = [x for x in proc.stderr.splitlines() if x.strip()]
     assert len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
+
+
+def test_chunked_evaluation_equals_one_call(run_dir):
+    """The CLI's evaluation in pieces (for its progress bar) gives the one-call returns."""
+    from ganmpc_jax.train import compiled, policy_of
+
+    _, models, hparams, physics, data, _, state = load_state(run_dir)
+    policy = policy_of(state, hparams)
+    whole = np.asarray(compiled(models).evaluate(jax.random.PRNGKey(11), policy, physics, 2, 10))
+    pieces = cli._evaluate(models, policy, physics, 11, 2, 10, data.demo_return)
+    np.testing.assert_allclose(pieces["returns"], whole, rtol=1e-5, atol=1e-5)
+    assert pieces["compile_s"] > 0 and pieces["episodes"] == 2
