@@ -211,6 +211,17 @@ def _physics_from_args(args) -> dict:
     return physics
 
 
+def _writable_dir(path: pathlib.Path) -> None:
+    """Creates ``path`` if needed and checks a file can be written there; else one CliError."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe = path / ".write-test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as e:
+        raise CliError(f"--out {path} is not a writable folder: {e.strerror or e}") from None
+
+
 def _default_out(task, algo, physics, seed, preset="paper") -> pathlib.Path:
     """``runs/<task>_<algo>_<physics>_s<seed>``, with ``_<preset>`` unless the preset is the paper's
     (so a smoke run and a paper run of one imitator never share a folder)."""
@@ -289,13 +300,7 @@ def cmd_train(args) -> int:
         if diff:
             raise CliError(f"--resume: the settings differ from {out}/config.json in {diff}")
 
-    try:  # before any heavy work: an unwritable --out is one line, not a traceback after minutes
-        out.mkdir(parents=True, exist_ok=True)
-        probe = out / ".write-test"
-        probe.write_text("")
-        probe.unlink()
-    except OSError as e:
-        raise CliError(f"--out {out} is not a writable folder: {e.strerror or e}") from None
+    _writable_dir(out)  # before any heavy work: one line, not a traceback after minutes
     demos = demos_lib.load(args.task, demo_path)
     data = demo_data(demos, config)
     models = make_models(config)
@@ -380,10 +385,7 @@ def cmd_reproduce(args) -> int:
     known = [reproduce.label(args.table, row["physics"]) for row in reproduce.table_rows(args.table)]
     if variants and any(v not in known for v in variants):
         raise CliError(f"--variants: unknown {[v for v in variants if v not in known]}; the {args.table} table has {known}")
-    try:
-        args.out.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise CliError(f"--out {args.out} is not a writable folder: {e.strerror or e}") from None
+    _writable_dir(args.out)
     overrides = {"eval_episodes": args.eval_episodes} if args.eval_episodes else {}
     t0 = time.time()
     log = lambda s: print(f"[{time.time() - t0:7.1f}s] {s}", file=sys.stderr, flush=True)  # noqa: E731
@@ -427,10 +429,7 @@ def cmd_expert(args) -> int:
         raise CliError(f"--num-evals must be >= 2, got {args.num_evals}")
     if args.time_limit is not None and not (math.isfinite(args.time_limit) and args.time_limit > 0):
         raise CliError(f"--time-limit must be a number of seconds > 0, got {args.time_limit}")
-    try:
-        args.out.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise CliError(f"--out {args.out} is not a writable folder: {e.strerror or e}") from None
+    _writable_dir(args.out)
     overrides = {"num_timesteps": args.num_timesteps} if args.num_timesteps else {}
     total = args.num_timesteps or experts.EXPERT_SETTINGS[args.task]["num_timesteps"]
     t0 = time.time()
