@@ -141,6 +141,12 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results"), help="default results/")
     r.add_argument("--no-resume", action="store_true", help="rerun cells already in <out>/<table>.json")
 
+    xp = sub.add_parser("export", help="write demonstrations as a Minari dataset (needs ganmpc-jax[minari])")
+    xp.add_argument("--task", required=True, choices=TASKS)
+    xp.add_argument("--demos", type=pathlib.Path, help="demonstration .npz (default: the shipped set of --task)")
+    xp.add_argument("--dataset-id", help="Minari id (default ganmpc/<task>-<algorithm>-v0)")
+    xp.add_argument("--out", type=pathlib.Path, help="Minari datasets folder (default: Minari's, ~/.minari/datasets)")
+
     e = sub.add_parser("eval", help="re-evaluate a run folder's newest checkpoint (writes "
                        "eval-<checkpoint>-<seed>-<episodes>.json; the training-time eval.json stays)")
     e.add_argument("run_dir", type=pathlib.Path)
@@ -398,6 +404,21 @@ def cmd_reproduce(args) -> int:
     return 0
 
 
+def cmd_export(args) -> int:
+    from ganmpc_jax import demos as demos_lib, export
+
+    d = demos_lib.load(args.task, str(args.demos) if args.demos else None)
+    dataset_id = args.dataset_id or f"ganmpc/{args.task}-{d.metadata.get('algorithm', 'unknown')}-v0"
+    if args.out is not None:
+        _writable_dir(args.out)
+    try:
+        ds = export.to_minari(d, dataset_id, root=args.out)
+    except (ImportError, ValueError) as e:
+        raise CliError(str(e)) from None
+    print(f"wrote Minari dataset {dataset_id}: {ds.total_episodes} episodes, {ds.total_steps} steps")
+    return 0
+
+
 def cmd_eval(args) -> int:
     from ganmpc_jax.runs import load_state
     from ganmpc_jax.train import policy_of
@@ -486,7 +507,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         args = _parser().parse_args(argv)
         return {"train": cmd_train, "eval": cmd_eval, "expert": cmd_expert, "demos": cmd_demos,
-                "reproduce": cmd_reproduce}[args.command](args)
+                "reproduce": cmd_reproduce, "export": cmd_export}[args.command](args)
     except CliError as e:
         print(f"ganmpc-jax: error: {e}", file=sys.stderr)
         return 2

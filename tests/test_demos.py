@@ -154,3 +154,28 @@ def test_shipped_expert_reproduces_a_recorded_return(task):
     assert abs(total - d.returns[0]) <= 0.01 * abs(d.returns[0]) + 1.0, (total, d.returns[0])
     thresholds = {"cartpole": 990.0, "pendulum": 800.0, "cheetah": 800.0}
     assert d.returns.mean() >= thresholds[task]
+
+
+def test_minari_export_round_trip(tmp_path, capsys):
+    """`ganmpc-jax export`: every demonstration becomes one Minari episode with its arrays intact."""
+    pytest.importorskip("minari")
+    from ganmpc_jax import cli
+
+    path = demos.save(tmp_path / "x.npz", _arrays(n=3, t=5), dict(task="pendulum", algorithm="sac"))
+    assert cli.main(["export", "--task", "pendulum", "--demos", str(path), "--dataset-id", "test/pend-v0",
+                     "--out", str(tmp_path / "minari")]) == 0
+    assert "3 episodes, 15 steps" in capsys.readouterr().out
+    import minari
+
+    ds = minari.load_dataset("test/pend-v0")
+    d = demos.load("pendulum", path)
+    for i, ep in enumerate(ds.iterate_episodes()):
+        np.testing.assert_allclose(ep.observations, d.obs[i])
+        np.testing.assert_allclose(ep.actions, d.actions[i])
+        np.testing.assert_allclose(ep.rewards, d.rewards[i])
+        np.testing.assert_allclose(ep.infos["qpos"], d.qpos[i])
+        assert ep.truncations[-1] and not ep.terminations.any()
+    # A second export to the same id is refused; nothing is overwritten.
+    assert cli.main(["export", "--task", "pendulum", "--demos", str(path), "--dataset-id", "test/pend-v0",
+                     "--out", str(tmp_path / "minari")]) == 2
+    assert "already exists" in capsys.readouterr().err
