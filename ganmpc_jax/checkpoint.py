@@ -8,6 +8,8 @@ error rather than a wrong state.
 
 from __future__ import annotations
 
+from ganmpc_jax.errors import CheckpointError  # noqa: F401  (re-exported: checkpoint.CheckpointError)
+
 import pathlib
 from typing import Any
 
@@ -15,8 +17,6 @@ import jax
 import orbax.checkpoint as ocp
 
 
-class CheckpointError(ValueError):
-    """A checkpoint folder is missing, empty or does not match the expected state."""
 
 
 def _manager(directory: str | pathlib.Path, max_to_keep: int | None = 3, create: bool = True):

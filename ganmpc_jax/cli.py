@@ -73,7 +73,9 @@ def _attribute_docs(cls) -> dict[str, str]:
 
 
 def _parser() -> argparse.ArgumentParser:
-    from ganmpc_jax.config import ALGOS, HPARAM_KEYS, PRESETS, STATIC_KEYS, TASKS, HParams, TrainConfig
+    # The JAX-free settings only: --help and argument errors answer without importing JAX.
+    from ganmpc_jax.settings import ALGOS, HPARAM_KEYS, PRESETS, STATIC_KEYS, TASKS, TrainConfig
+    from ganmpc_jax.settings import HParamsSpec as HParams
 
     p = _Parser(prog="ganmpc-jax", description="GAN-MPC in JAX (Burnwal et al., 2023).")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -500,9 +502,7 @@ def cmd_demos(args) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from ganmpc_jax.checkpoint import CheckpointError
-    from ganmpc_jax.demos import DemoError
-    from ganmpc_jax.runs import RunError
+    from ganmpc_jax.errors import CheckpointError, DemoError, RunError
 
     try:
         args = _parser().parse_args(argv)

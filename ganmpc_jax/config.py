@@ -3,7 +3,8 @@
 
 ``TrainConfig`` is hashable and static under ``jit``: changing it recompiles. ``HParams`` is a pytree
 of scalars passed as a traced argument, so ``jax.vmap(train, in_axes=(0, None, 0, None))`` sweeps
-learning rates or loss weights in one compile.
+learning rates or loss weights in one compile. The JAX-free part (``TrainConfig``, presets, the
+paper's settings) lives in :mod:`ganmpc_jax.settings` and is re-exported here.
 
 Values the paper's hyperparameter table (Table A.4) gives are marked "paper"; every other default
 is our choice, explained beside it and in BENCHMARKS.md.
@@ -12,8 +13,6 @@ is our choice, explained beside it and in BENCHMARKS.md.
 from __future__ import annotations
 
 import dataclasses
-import importlib.resources
-import json
 import math
 from typing import Any, Mapping
 
@@ -21,141 +20,18 @@ import jax
 import numpy as np
 from flax import struct
 
-ALGOS = ("gan-mpc", "l2-mpc-sa", "l2-mpc-s", "bc")
-TASKS = ("cartpole", "pendulum", "cheetah")
+from ganmpc_jax.settings import (ALGOS, HPARAM_KEYS, PRESETS, STATIC_KEYS, TASKS, HParamsSpec, TrainConfig,
+                                 paper_settings)
 
-
-@dataclasses.dataclass(frozen=True)
-class TrainConfig:
-    """Static settings of one run (shapes, loop lengths, widths).
-
-    Attributes:
-      task: ``cartpole`` | ``pendulum`` | ``cheetah``.
-      algo: ``gan-mpc`` | ``l2-mpc-sa`` | ``l2-mpc-s`` | ``bc``.
-      num_demos: demonstrations used (paper: 50).
-      traj_len: steps kept of each demonstration and of each imitator rollout (paper: 500).
-      n_pre: dynamics pre-training epochs on demonstrator transitions (paper: 2).
-      k_rollouts: imitator rollouts in the real env per iteration (paper: K = 1).
-      n_dyn: dynamics fine-tuning epochs per iteration (paper: 2, cheetah 5).
-      n_mpc: training iterations (paper: 10, cheetah 20).
-      horizon: MPC planning horizon H (paper: 10).
-      gen_len: generator rollout length P (paper: 10).
-      batch_size: discriminator batch B, B/2 real + B/2 generated (paper: 128); also the
-        minibatch of the supervised fits.
-      dyn_hidden / cost_hidden: MLP widths (paper: 4 x 200 and 4 x 128, ReLU).
-      policy_hidden / next_state_hidden: BC policy and N_Psi widths (ours).
-      disc_hidden: LSTM width of the discriminator (ours).
-      activation: hidden activation of the dynamics and cost MLPs (paper: relu).
-      ilqr_iterations: iLQR budget per solve (ours: 10; the authors allow up to 100).
-      bc_epochs / ns_epochs: epochs of the BC and N_Psi fits (ours).
-      disc_steps / gen_steps: discriminator / generator Adam steps per iteration (ours: 200 and 10;
-        Algorithm 1 reads as one each, with which the discriminator stays at chance).
-      eval_episodes / eval_len: final evaluation (paper: 50 rollouts of 1000 steps).
-      state_mask: ``None`` or ``"partial"`` (cheetah: positions and rootx velocity only).
-      cost_init_scale: output-layer initialisation of the learned terminal cost relative to
-        Glorot-uniform (ours: 0.01, so the MPC starts as the engineered tracking MPC; 1.0 is the
-        paper's literal Glorot start). See ``CostConfig.out_init_scale``.
-      action_ref: what the engineered action penalty measures actions against: ``zero``
-        (``action_weight * |u|^2``, an effort penalty) or ``guess`` (``action_weight *
-        |u - u_BC|^2``, the departure from the BC initial guess at each stage).
-      gen_rollout: the generator's trajectories: ``receding`` (P-1 MPC solves, each applying
-        its first action: Section 4) or ``plan`` (the first P states of one solve from the
-        window's first state, as the authors' code does: P-1 times cheaper; needs P <= H + 1).
-    """
-
-    task: str = "pendulum"
-    algo: str = "gan-mpc"
-    num_demos: int = 50
-    traj_len: int = 500
-    n_pre: int = 2
-    k_rollouts: int = 1
-    n_dyn: int = 2
-    n_mpc: int = 10
-    horizon: int = 10
-    gen_len: int = 10
-    batch_size: int = 128
-    dyn_hidden: tuple[int, ...] = (200, 200, 200, 200)
-    cost_hidden: tuple[int, ...] = (128, 128, 128, 128)
-    policy_hidden: tuple[int, ...] = (256, 256)
-    next_state_hidden: tuple[int, ...] = (200, 200)
-    disc_hidden: int = 64
-    activation: str = "relu"
-    ilqr_iterations: int = 10
-    bc_epochs: int = 20
-    ns_epochs: int = 20
-    disc_steps: int = 200
-    gen_steps: int = 10
-    eval_episodes: int = 50
-    eval_len: int = 1000
-    state_mask: str | None = None
-    cost_init_scale: float = 0.01
-    action_ref: str = "guess"
-    gen_rollout: str = "plan"
-
-    def __post_init__(self):
-        if self.task not in TASKS:
-            raise ValueError(f"task must be one of {list(TASKS)}, got {self.task!r}")
-        if self.algo not in ALGOS:
-            raise ValueError(f"algo must be one of {list(ALGOS)}, got {self.algo!r}")
-        for f in dataclasses.fields(self):
-            v = getattr(self, f.name)
-            if f.name in ("task", "algo", "activation", "state_mask", "cost_init_scale", "action_ref",
-                          "gen_rollout"):
-                continue
-            vals = v if isinstance(v, tuple) else (v,)
-            zero_ok = f.name in ("n_pre", "n_dyn", "n_mpc", "bc_epochs", "ns_epochs", "disc_steps", "gen_steps")
-            if not vals or any(not isinstance(x, int) or isinstance(x, bool) or x < (0 if zero_ok else 1) for x in vals):
-                raise ValueError(f"{f.name} must be {'a non-negative' if zero_ok else 'a positive'} integer"
-                                 f"{' tuple' if isinstance(v, tuple) else ''}, got {v!r}")
-        if self.batch_size % 2:
-            raise ValueError(f"batch_size must be even (B/2 real + B/2 generated), got {self.batch_size}")
-        if self.gen_len > self.traj_len:
-            raise ValueError(f"gen_len ({self.gen_len}) must not exceed traj_len ({self.traj_len})")
-        if self.activation not in ("relu", "swish", "tanh"):
-            raise ValueError(f"activation must be relu, swish or tanh, got {self.activation!r}")
-        if not (isinstance(self.cost_init_scale, (int, float)) and 0.0 < self.cost_init_scale <= 1.0):
-            raise ValueError(f"cost_init_scale must lie in (0, 1], got {self.cost_init_scale!r}")
-        if self.gen_rollout not in ("receding", "plan"):
-            raise ValueError(f"gen_rollout must be 'receding' or 'plan', got {self.gen_rollout!r}")
-        if self.gen_rollout == "plan" and self.gen_len > self.horizon + 1:
-            raise ValueError(f"gen_rollout='plan' needs gen_len <= horizon + 1, got {self.gen_len} > {self.horizon + 1}")
-        if self.action_ref not in ("zero", "guess"):
-            raise ValueError(f"action_ref must be 'zero' or 'guess', got {self.action_ref!r}")
-        if self.state_mask not in (None, "partial"):
-            raise ValueError(f"state_mask must be None or 'partial', got {self.state_mask!r}")
-        if self.state_mask == "partial" and self.task != "cheetah":
-            raise ValueError("state_mask='partial' is the paper's cheetah setting; use it with task=cheetah")
-
-    def to_dict(self) -> dict:
-        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(self).items()}
+__all__ = ["ALGOS", "HPARAM_KEYS", "PRESETS", "STATIC_KEYS", "TASKS", "HParams", "HParamsSpec", "TrainConfig",
+           "paper_settings", "resolve"]
 
 
 @struct.dataclass
-class HParams:
-    """Traced hyperparameters (each a float scalar; batch them with a leading axis to sweep).
-
-    Attributes:
-      lr: learning rate of the cost (generator) and discriminator (ours: 1e-3; the paper's 1e-5
-        leaves the discriminator at chance: BENCHMARKS.md).
-      lr_dyn / lr_bc / lr_ns: learning rates of the dynamics, BC and N_Psi fits (ours: 1e-3; with
-        the paper's 1e-5 two pre-training epochs leave the dynamics model untrained).
-      clip: global gradient-norm clipping of every Adam (ours: 1.0).
-      r1: R1 penalty weight on real samples (ours: 1.0).
-      polyak: share of the previous generator parameters kept after each update (the authors' 0.9).
-      gamma: terminal cost weight (paper: 1).
-      action_weight: weight of the engineered action penalty (ours: 0.3, measured against the BC
-        guess, see ``TrainConfig.action_ref``).
-    """
-
-    lr: jax.Array | float = 1e-3
-    lr_dyn: jax.Array | float = 1e-3
-    lr_bc: jax.Array | float = 1e-3
-    lr_ns: jax.Array | float = 1e-3
-    clip: jax.Array | float = 1.0
-    r1: jax.Array | float = 1.0
-    polyak: jax.Array | float = 0.9
-    gamma: jax.Array | float = 1.0
-    action_weight: jax.Array | float = 0.3
+class HParams(HParamsSpec):
+    """Traced hyperparameters: :class:`~ganmpc_jax.settings.HParamsSpec` as a pytree (each value a
+    float scalar or array; batch them with a leading axis to sweep). Fields, defaults and their
+    meaning are documented on ``HParamsSpec``."""
 
     def validate(self) -> "HParams":
         """Checks concrete values: finite, learning rates > 0, polyak in [0, 1). Returns self."""
@@ -177,32 +53,6 @@ class HParams:
 
     def to_dict(self) -> dict:
         return {f.name: float(getattr(self, f.name)) for f in dataclasses.fields(self)}
-
-
-STATIC_KEYS = tuple(f.name for f in dataclasses.fields(TrainConfig))
-HPARAM_KEYS = tuple(f.name for f in dataclasses.fields(HParams))
-
-# A complete run (every stage) at tiny sizes: for tests and first-time users, minutes on a laptop CPU.
-PRESETS: dict[str, dict[str, Any]] = {
-    "paper": {},
-    "smoke": dict(num_demos=4, traj_len=40, n_pre=1, n_dyn=1, n_mpc=2, horizon=5, gen_len=5,
-                  batch_size=8, dyn_hidden=(32, 32), cost_hidden=(32, 32), policy_hidden=(32, 32),
-                  next_state_hidden=(32, 32), disc_hidden=16, ilqr_iterations=3, bc_epochs=2,
-                  ns_epochs=2, disc_steps=5, gen_steps=2, eval_episodes=4, eval_len=50),
-    # The paper read literally where it is silent or where our measured choices differ (see
-    # BENCHMARKS.md, "Choices"): Glorot terminal cost, effort penalty, Algorithm 1's one step each
-    # at lr 1e-5, receding-horizon generator rollouts.
-    "paper-literal": dict(lr=1e-5, disc_steps=1, gen_steps=1, gen_rollout="receding", action_ref="zero",
-                          action_weight=0.01, cost_init_scale=1.0),
-}
-
-
-def paper_settings(task: str) -> dict[str, Any]:
-    """The paper's settings of ``task`` as read from the installed ``ganmpc_jax.configs``."""
-    if task not in TASKS:
-        raise ValueError(f"task must be one of {list(TASKS)}, got {task!r}")
-    text = importlib.resources.files("ganmpc_jax.configs").joinpath(f"{task}.json").read_text()
-    return json.loads(text)["settings"]
 
 
 def resolve(task: str, algo: str = "gan-mpc", preset: str = "paper",

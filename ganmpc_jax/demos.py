@@ -26,6 +26,8 @@ works right after ``pip install``.
 
 from __future__ import annotations
 
+from ganmpc_jax.errors import DemoError  # noqa: F401  (re-exported: demos.DemoError)
+
 import dataclasses
 import hashlib
 import json
@@ -40,8 +42,6 @@ FIELDS = ("obs", "actions", "rewards", "qpos", "qvel")
 DATA_DIR = pathlib.Path(__file__).parent / "data"
 
 
-class DemoError(ValueError):
-    """A demonstration file is missing, corrupt or inconsistent."""
 
 
 @dataclasses.dataclass(frozen=True)

@@ -14,6 +14,8 @@ dm_control's own CPU environment included.
 
 from __future__ import annotations
 
+from ganmpc_jax.errors import RunError  # noqa: F401  (re-exported: runs.RunError)
+
 import json
 import pathlib
 from typing import Any, Callable, NamedTuple
@@ -27,8 +29,6 @@ from ganmpc_jax.config import HParams, TrainConfig
 from ganmpc_jax.train import DemoData, TrainState, demo_data, init_state, policy_of
 
 
-class RunError(ValueError):
-    """A run folder is missing, incomplete or inconsistent."""
 
 
 def read_config(run_dir: str | pathlib.Path) -> dict:

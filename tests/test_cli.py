@@ -152,3 +152,17 @@ def test_chunked_evaluation_equals_one_call(run_dir):
     pieces = cli._evaluate(models, policy, physics, 11, 2, 10, data.demo_return)
     np.testing.assert_allclose(pieces["returns"], whole, rtol=1e-5, atol=1e-5)
     assert pieces["compile_s"] > 0 and pieces["episodes"] == 2
+
+
+def test_help_and_argument_errors_need_no_jax():
+    """--help and a bad flag answer from the JAX-free settings: no heavy import, no import chatter."""
+    code = ("import sys\nfrom ganmpc_jax import cli\n"
+            "for argv in (['--help'], ['train', '--help'], ['train', '--task', 'walker']):\n"
+            "    try:\n        cli.main(argv)\n    except SystemExit:\n        pass\n"
+            "heavy = sorted(m for m in ('jax', 'mujoco', 'flax', 'orbax', 'brax') if m in sys.modules)\n"
+            "print('HEAVY', heavy)\n")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert proc.stdout.splitlines()[0].startswith("usage: ganmpc-jax"), proc.stdout[:200]
+    assert "HEAVY []" in proc.stdout, proc.stdout[-300:]
+    assert "warp" not in proc.stdout + proc.stderr
+    assert "invalid choice: 'walker'" in proc.stderr

@@ -285,7 +285,8 @@ def test_cost_vmaps_over_per_problem_targets_and_time():
     model, params = _cost_setup()
     targets = jax.random.normal(jax.random.key(10), (5, N))
     in_axes = params._replace(
-        learned=None, target=0, stats=None, mask=None, gamma=None, state_weight=None, action_weight=None
+        learned=None, target=0, stats=None, mask=None, gamma=None, state_weight=None, action_weight=None,
+        action_ref=None,
     )
     x = jnp.zeros(N)
     batched = jax.vmap(model.cost, in_axes=(None, None, None, in_axes))(x, jnp.zeros(M), T, params._replace(target=targets))
@@ -351,3 +352,19 @@ def test_public_api_is_listed():
     for name in models.__all__:
         assert hasattr(models, name)
     assert identity_stats(2).std.shape == (2,)
+
+
+def test_action_penalty_measures_departure_from_its_reference():
+    """action_ref: the stage's action term is action_weight * |u - r_t|^2 (per-step reference)."""
+    model, params = _cost_setup()
+    ref = jnp.arange(T * M, dtype=jnp.float32).reshape(T, M) / 10.0
+    with_ref = params._replace(action_ref=ref)
+    x, u = jnp.array([0.2, -0.1, 0.4]), jnp.full((M,), 0.5)
+    for t in range(T):
+        plain = model.terms(x, u, jnp.int32(t), params)
+        anchored = model.terms(x, u, jnp.int32(t), with_ref)
+        np.testing.assert_allclose(anchored.action, float(jnp.sum((u - ref[t]) ** 2)), rtol=1e-6)
+        np.testing.assert_allclose(anchored.total - plain.total,
+                                   0.1 * (float(jnp.sum((u - ref[t]) ** 2)) - float(jnp.sum(u**2))), rtol=1e-5, atol=1e-7)
+    with pytest.raises(ValueError, match="action_ref"):
+        model.terms(x, u, jnp.int32(0), params._replace(action_ref=jnp.zeros((T + 1, M))))
