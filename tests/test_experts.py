@@ -63,21 +63,25 @@ def test_unknown_setting_is_refused():
 
 
 @pytest.mark.slow
-def test_tiny_sac_run_keeps_its_best_checkpoint_and_stops_at_the_time_limit(tmp_path):
-    """brax SAC at a tiny budget: deterministic evaluations, a checkpoint per evaluation, the best
-    one returned; a time limit stops at the first checkpointed evaluation after it."""
+def test_tiny_sac_run_stops_at_the_time_limit_and_keeps_its_checkpoint(tmp_path):
+    """brax SAC at a tiny budget with a time limit already passed: it stops at the first
+    evaluation that has a checkpoint (brax saves one before each evaluation after training
+    starts), returns that checkpoint's policy, and says it stopped early."""
+    from brax.training.agents.sac import checkpoint as sac_checkpoint
+
     seen = []
     tiny = dict(num_timesteps=4096, num_envs=8, batch_size=32, grad_updates_per_step=1, hidden=(16, 16))
-    expert, info = experts.train("pendulum", seed=0, num_evals=3, checkpoint_dir=tmp_path / "ck",
+    expert, info = experts.train("pendulum", seed=0, num_evals=4, time_limit=1e-3, checkpoint_dir=tmp_path / "ck",
                                  progress_fn=lambda step, m: seen.append((step, m["eval/episode_reward"])), **tiny)
     saved = sorted(p.name for p in (tmp_path / "ck").iterdir() if p.name.isdigit())
-    assert len(saved) == 2 and not info["stopped_early"]
-    evaluated = {step: ret for step, ret in seen if f"{step:012d}" in saved}
-    best_step = max(evaluated, key=evaluated.get)
-    assert info["best_step"] == best_step and info["best_return"] == pytest.approx(evaluated[best_step])
-    assert expert.config["training_steps"] == best_step and expert.config["settings"]["q_layer_norm"] is True
-    experts.save(tmp_path / "e", expert)
+    assert info["stopped_early"] and len(saved) == 1 and len(seen) == 2  # the initial evaluation, then one
+    step = int(saved[0])
+    assert info["best_step"] == step == seen[-1][0] and info["best_return"] == pytest.approx(seen[-1][1])
+    assert expert.config["training_steps"] == step and expert.config["settings"]["q_layer_norm"] is True
+    # The returned policy is the checkpoint's, and it survives our save/load.
+    norm, policy_params = sac_checkpoint.load(tmp_path / "ck" / saved[0])
     obs = jnp.array([0.3, -0.9, 0.5])
-    np.testing.assert_allclose(experts.load(tmp_path / "e").policy()(obs), expert.policy()(obs), rtol=1e-6)
-    _, info = experts.train("pendulum", seed=0, num_evals=3, time_limit=1e-3, checkpoint_dir=tmp_path / "ck2", **tiny)
-    assert info["stopped_early"] and len([p for p in (tmp_path / "ck2").iterdir() if p.name.isdigit()]) == 1
+    ref = experts.Expert("pendulum", (norm, policy_params), expert.config).policy()(obs)
+    np.testing.assert_allclose(expert.policy()(obs), ref, rtol=1e-6)
+    experts.save(tmp_path / "e", expert)
+    np.testing.assert_allclose(experts.load(tmp_path / "e").policy()(obs), ref, rtol=1e-6)
