@@ -400,7 +400,10 @@ def cmd_reproduce(args) -> int:
     records = reproduce.reproduce(args.table, algos=algos, seeds=args.seeds, out=args.out, preset=args.preset,
                                   overrides=overrides, variants=variants, resume=not args.no_resume, log=log)
     text = reproduce.write_markdown(args.table, records, args.out / f"{args.table}.md")
-    reproduce.write_chart(args.table, records, args.out / f"{args.table}.png")
+    try:
+        reproduce.write_chart(args.table, records, args.out / f"{args.table}.png")
+    except ImportError as e:  # matplotlib is a dependency, but a --no-deps install may lack it
+        print(f"chart skipped ({e}); the .json and .md are written", file=sys.stderr)
     print(text)
     print(f"wrote {args.out / (args.table + '.json')}, .md and .png in {time.time() - t0:.0f}s", file=sys.stderr)
     return 0
