@@ -318,7 +318,8 @@ def cmd_train(args) -> int:
           f"seed={args.seed} -> {out}", file=sys.stderr)
     print(f"demonstrations: {config.num_demos} x {config.traj_len} steps from "
           f"{demo_path or demos_lib.default_path(args.task)} ({demos.metadata.get('algorithm', '?')}, "
-          f"mean return {float(data.demo_return):.1f})", file=sys.stderr)
+          f"their mean return over the {config.eval_len}-step evaluation length {float(data.demo_return):.1f}, "
+          f"the relative reward's denominator)", file=sys.stderr)
 
     fns = compiled(models)
     ckpt_dir = out / "checkpoints"
