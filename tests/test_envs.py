@@ -387,6 +387,7 @@ def assert_close_scaled(got, want, tol, what):
     assert err.max() <= tol, f"{what}: max scaled error {err.max():.2e} > {tol} at {np.unravel_index(err.argmax(), err.shape)}"
 
 
+@pytest.mark.slow
 def test_cheetah_parity():
     rng = np.random.default_rng(6)
     qpos, qvel = cheetah_states(N_STATES, seed=6)

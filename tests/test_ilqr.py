@@ -255,7 +255,8 @@ def _weights():
     return (jnp.asarray(rng.standard_normal((TT + 1, NN))), jnp.asarray(rng.standard_normal((TT, MM))))
 
 
-@pytest.mark.parametrize("bounded", [False, True], ids=["unbounded", "active-bounds"])
+@pytest.mark.parametrize("bounded", [False, pytest.param(True, marks=pytest.mark.slow)],
+                         ids=["unbounded", "active-bounds"])
 def test_implicit_gradients_match_finite_differences(bounded):
     """d loss / d (x0, cost params, dynamics params[, bounds]) against central differences."""
     x0, cp, dp = _nl_problem()
@@ -267,6 +268,7 @@ def test_implicit_gradients_match_finite_differences(bounded):
     if bounded:
         assert 2 <= int(res.active.sum()) < TT * MM
 
+    @jax.jit  # one compile, then ~100 cheap calls for the differences
     def f(theta):
         return _loss(_nl_solve(*theta[:3], us0, *theta[3:]), weights)
 
@@ -345,6 +347,7 @@ def _grad_temp_bytes(num_iterations: int, gradient: str) -> int:
     return int(compiled.memory_analysis().temp_size_in_bytes)
 
 
+@pytest.mark.slow
 def test_gradient_memory_does_not_grow_with_iterations():
     implicit = [_grad_temp_bytes(k, "implicit") for k in (2, 50)]
     assert implicit[0] == implicit[1], implicit

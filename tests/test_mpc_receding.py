@@ -74,6 +74,7 @@ def test_a_given_guess_replaces_the_shifted_plan():
     assert steps.action.shape == (3, 1) and np.all(np.isfinite(np.asarray(x_final)))
 
 
+@pytest.mark.slow
 def test_inverse_problem_recovers_cost_weights():
     """Learn the state weights back from optimal trajectories, by gradient descent through iLQR."""
     with jax.enable_x64(True):
