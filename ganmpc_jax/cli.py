@@ -143,6 +143,22 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results"), help="default results/")
     r.add_argument("--no-resume", action="store_true", help="rerun cells already in <out>/<table>.json")
 
+    w = sub.add_parser("sweep", help="a grid of physics x hyperparameters x seeds as one vmapped run; a run "
+                       "folder per point and summary.md")
+    w.add_argument("--task", required=True, choices=TASKS)
+    w.add_argument("--algo", default="gan-mpc", choices=ALGOS)
+    w.add_argument("--seeds", type=int, default=1, help="seeds per grid point (default 1)")
+    w.add_argument("--preset", default="paper", choices=sorted(PRESETS))
+    w.add_argument("--out", type=pathlib.Path, required=True)
+    for name, (typ, tasks) in PHYSICS_FLAGS.items():
+        w.add_argument("--" + name.replace("_", "-"), metavar="V1,V2,...",
+                       help=f"comma-separated values ({', '.join(tasks)})")
+    for key in HPARAM_KEYS:
+        w.add_argument("--" + key.replace("_", "-"), metavar="V1,V2,...",
+                       help=f"comma-separated values (default {getattr(HParams(), key):g})")
+    w.add_argument("--set", metavar="KEY=VALUE,...", help="fixed static settings for the whole sweep, e.g. "
+                   "eval_episodes=10,n_mpc=5 (these change the compiled program, so they cannot vary)")
+
     xp = sub.add_parser("export", help="write demonstrations as a Minari dataset (needs ganmpc-jax[minari])")
     xp.add_argument("--task", required=True, choices=TASKS)
     xp.add_argument("--demos", type=pathlib.Path, help="demonstration .npz (default: the shipped set of --task)")
@@ -410,6 +426,62 @@ def cmd_reproduce(args) -> int:
     return 0
 
 
+def cmd_sweep(args) -> int:
+    from ganmpc_jax import sweep
+    from ganmpc_jax.settings import HPARAM_KEYS, STATIC_KEYS, TrainConfig
+
+    def values(flag, text, parse):
+        try:
+            vals = [parse(v) for v in text.split(",") if v.strip()]
+        except (ValueError, argparse.ArgumentTypeError) as e:
+            raise CliError(f"--{flag.replace('_', '-')}: expected comma-separated values, got {text!r} ({e})") from None
+        if not vals:
+            raise CliError(f"--{flag.replace('_', '-')}: no values given")
+        return vals
+
+    physics = {}
+    for name, (typ, tasks) in PHYSICS_FLAGS.items():
+        text = getattr(args, name)
+        if text is None:
+            continue
+        if args.task not in tasks:
+            raise CliError(f"--{name.replace('_', '-')} does not apply to task {args.task}")
+        physics[name] = values(name, text, _finite_positive(name) if typ is float else str)
+    hparams = {k: values(k, getattr(args, k), float) for k in HPARAM_KEYS if getattr(args, k) is not None}
+    if args.seeds < 1:
+        raise CliError(f"--seeds must be >= 1, got {args.seeds}")
+    overrides = {}
+    for item in filter(None, (args.set or "").split(",")):
+        key, _, text = item.partition("=")
+        if key not in STATIC_KEYS or key in ("task", "algo"):
+            raise CliError(f"--set: {key!r} is not a static setting; allowed: {sorted(set(STATIC_KEYS) - {'task', 'algo'})}")
+        default = getattr(TrainConfig(), key)
+        try:
+            overrides[key] = (tuple(int(x) for x in text.split("/")) if isinstance(default, tuple) else
+                              type(default)(text) if default is not None else text)
+        except ValueError:
+            raise CliError(f"--set: bad value {text!r} for {key}") from None
+    points = sweep.grid(physics, hparams, args.seeds)
+    from ganmpc_jax import config as cfg_lib, envs
+
+    try:
+        for p in points:
+            envs.physics_params(args.task, **p["physics"])
+        _, hp0 = cfg_lib.resolve(args.task, args.algo, args.preset, overrides)
+        for p in points:
+            hp0.replace(**p["hparams"]).validate()
+    except ValueError as e:
+        raise CliError(str(e)) from None
+    if (args.out / "summary.json").exists():
+        raise CliError(f"{args.out} already holds a sweep; choose another --out")
+    _writable_dir(args.out)
+    t0 = time.time()
+    log = lambda s: print(f"[{time.time() - t0:7.1f}s] {s}", file=sys.stderr, flush=True)  # noqa: E731
+    sweep.run_sweep(args.task, args.algo, points, args.out, preset=args.preset, overrides=overrides, log=log)
+    print((args.out / "summary.md").read_text())
+    return 0
+
+
 def cmd_export(args) -> int:
     from ganmpc_jax import demos as demos_lib, export
 
@@ -511,7 +583,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         args = _parser().parse_args(argv)
         return {"train": cmd_train, "eval": cmd_eval, "expert": cmd_expert, "demos": cmd_demos,
-                "reproduce": cmd_reproduce, "export": cmd_export}[args.command](args)
+                "reproduce": cmd_reproduce, "export": cmd_export,
+                "sweep": cmd_sweep}[args.command](args)
     except CliError as e:
         print(f"ganmpc-jax: error: {e}", file=sys.stderr)
         return 2

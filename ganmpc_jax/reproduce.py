@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import dataclasses
 import datetime
-import functools
 import importlib.metadata
 import importlib.resources
 import json
@@ -34,7 +33,7 @@ import numpy as np
 from ganmpc_jax import config as config_lib, demos as demos_lib, envs
 from ganmpc_jax.agent import make_models
 from ganmpc_jax.evaluate import eval_seed
-from ganmpc_jax.train import demo_data, evaluate, policy_of, train
+from ganmpc_jax.train import compiled_grid, demo_data
 
 __all__ = ["ALGOS", "Cell", "cells", "label", "run_cell", "reproduce", "write_markdown", "write_chart"]
 
@@ -99,21 +98,6 @@ def _versions() -> dict:
     return out
 
 
-@functools.lru_cache(maxsize=16)
-def _seeds_fn(models):
-    """``(train_keys (S,), eval_keys (S,), hparams, physics, data) -> (returns (S, E), metrics)``,
-    jitted once per configuration: every imitator (physics is traced) of a table reuses it."""
-    cfg = models.config
-
-    def one(key, eval_key, hp, physics, data):
-        state, metrics = train(key, models, hp, physics, data)
-        returns = evaluate(eval_key, models, policy_of(state, hp), physics,
-                           episodes=cfg.eval_episodes, length=cfg.eval_len)
-        return returns, metrics
-
-    return jax.jit(jax.vmap(one, in_axes=(0, 0, None, None, None)))
-
-
 def run_cell(cell: Cell, *, seeds: int, preset: str = "paper", overrides: dict | None = None,
              demos=None) -> dict:
     """Trains and evaluates ``seeds`` imitators of one cell in one compiled, vmapped call."""
@@ -129,7 +113,7 @@ def run_cell(cell: Cell, *, seeds: int, preset: str = "paper", overrides: dict |
     eval_keys = jax.numpy.stack([jax.random.PRNGKey(eval_seed(s)) for s in range(seeds)])
 
     t0 = time.time()
-    returns, metrics = _seeds_fn(models)(train_keys, eval_keys, hp, physics, data)
+    returns, metrics = compiled_grid(models)(train_keys, eval_keys, hp, physics, data)
     returns = np.asarray(returns, np.float64)  # (seeds, episodes)
     wall = time.time() - t0
     demo = float(data.demo_return)

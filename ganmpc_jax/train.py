@@ -320,6 +320,30 @@ def evaluate(key: jax.Array, models: Models, policy: Policy, physics, *, episode
     return rewards.sum(axis=1)
 
 
+def train_and_evaluate(key: jax.Array, eval_key: jax.Array, models: Models, hparams: HParams, physics,
+                       data: DemoData):
+    """A whole run and the paper's evaluation of it: ``(returns (eval_episodes,), metrics)``.
+
+    Pure; ``jax.vmap`` it over seeds, hyperparameters and physics for a grid of runs in one
+    compile (:func:`compiled_grid`).
+    """
+    cfg = models.config
+    state, metrics = train(key, models, hparams, physics, data)
+    returns = evaluate(eval_key, models, policy_of(state, hparams), physics,
+                       episodes=cfg.eval_episodes, length=cfg.eval_len)
+    return returns, metrics
+
+
+@functools.lru_cache(maxsize=16)
+def compiled_grid(models: Models, batched: tuple[bool, bool] = (False, False)):
+    """``run(train_keys (G,), eval_keys (G,), hparams, physics, data) -> (returns (G, E), metrics)``:
+    :func:`train_and_evaluate` vmapped over G runs, jitted once per configuration. ``batched`` says
+    whether ``hparams`` and ``physics`` carry the leading G axis (else they are shared)."""
+    axes = (0, 0, 0 if batched[0] else None, 0 if batched[1] else None, None)
+    fn = lambda k, ek, hp, ph, data: train_and_evaluate(k, ek, models, hp, ph, data)  # noqa: E731
+    return jax.jit(jax.vmap(fn, in_axes=axes))
+
+
 class Compiled(NamedTuple):
     """Jitted entry points of one configuration (see :func:`compiled`).
 

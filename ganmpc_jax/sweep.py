@@ -1,0 +1,95 @@
+"""A grid of runs (physics variants x hyperparameters x seeds) as ONE vmapped computation.
+
+Only traced values can vary inside one compile: the physics keywords of the task and the
+:class:`~ganmpc_jax.config.HParams` fields. Static settings (shapes, loop lengths) are fixed for a
+sweep; sweep them with separate commands. Every grid point gets a run folder with its resolved
+settings and its evaluation; ``summary.json`` / ``summary.md`` list them all.
+
+    >>> points = grid({"pole_mass": [1.0, 3.0]}, {"lr": [1e-4, 1e-3]}, seeds=2)   # 8 runs
+"""
+
+from __future__ import annotations
+
+import datetime
+import itertools
+import json
+import pathlib
+import time
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ganmpc_jax import config as config_lib, demos as demos_lib, envs
+from ganmpc_jax.agent import make_models
+from ganmpc_jax.evaluate import eval_seed, relative_reward
+from ganmpc_jax.train import compiled_grid, demo_data
+
+__all__ = ["grid", "run_sweep"]
+
+
+def grid(physics: dict[str, list], hparams: dict[str, list], seeds: int) -> list[dict]:
+    """Every combination: ``[{"physics": {...}, "hparams": {...}, "seed": s}]`` (seeds innermost)."""
+    p_keys, h_keys = sorted(physics), sorted(hparams)
+    points = []
+    for p_vals in itertools.product(*(physics[k] for k in p_keys)):
+        for h_vals in itertools.product(*(hparams[k] for k in h_keys)):
+            for s in range(seeds):
+                points.append(dict(physics=dict(zip(p_keys, p_vals)), hparams=dict(zip(h_keys, h_vals)), seed=s))
+    return points
+
+
+def _name(point: dict) -> str:
+    parts = [f"{k}{v:g}" if isinstance(v, float) else f"{k}-{v}" for k, v in point["physics"].items()]
+    parts += [f"{k}{v:g}" for k, v in point["hparams"].items()]
+    return "_".join(parts + [f"s{point['seed']}"])
+
+
+def run_sweep(task: str, algo: str, points: list[dict], out: pathlib.Path, *, preset: str = "paper",
+              overrides: dict | None = None, demos=None, log=lambda s: None) -> list[dict]:
+    """Trains and evaluates every grid point in one compiled, vmapped call; writes the folders.
+
+    Returns:
+      One record per point: its physics, hyperparameters, seed, returns, relative reward.
+    """
+    out = pathlib.Path(out)
+    cfg, hp0 = config_lib.resolve(task, algo, preset, overrides)
+    data = demo_data(demos if demos is not None else demos_lib.load(task), cfg)
+    models = make_models(cfg)
+    hps = [hp0.replace(**p["hparams"]).validate() for p in points]
+    hp = jax.tree.map(lambda *xs: jnp.stack([jnp.asarray(x, jnp.float32) for x in xs]), *hps)
+    physics = envs.stack([envs.physics_params(task, **p["physics"]) for p in points])
+    keys = jnp.stack([jax.random.PRNGKey(p["seed"]) for p in points])
+    eval_keys = jnp.stack([jax.random.PRNGKey(eval_seed(p["seed"])) for p in points])
+    log(f"{len(points)} runs of {task} {algo} in one compiled call ...")
+    t0 = time.time()
+    returns, metrics = compiled_grid(models, (True, True))(keys, eval_keys, hp, physics, data)
+    returns = np.asarray(returns, np.float64)
+    wall = time.time() - t0
+    demo = float(data.demo_return)
+    date = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+    records = []
+    for i, p in enumerate(points):
+        rel, rel_std = relative_reward(returns[i], demo)
+        rec = dict(name=_name(p), physics=p["physics"], hparams=p["hparams"], seed=p["seed"],
+                   mean=float(returns[i].mean()), std=float(returns[i].std()), relative_reward=rel,
+                   relative_std=rel_std, returns=returns[i].tolist(), demonstrator_return=demo)
+        folder = out / rec["name"]
+        folder.mkdir(parents=True, exist_ok=True)
+        (folder / "config.json").write_text(json.dumps(dict(
+            config=cfg.to_dict(), hparams=hps[i].to_dict(), physics=p["physics"], seed=p["seed"], preset=preset),
+            indent=1, sort_keys=True))
+        (folder / "eval.json").write_text(json.dumps(dict(rec, date=date, sweep_wall_s=wall), indent=1, sort_keys=True))
+        (folder / "metrics.json").write_text(json.dumps({k: np.asarray(v)[i].tolist() for k, v in metrics.items()}))
+        records.append(rec)
+    (out / "summary.json").write_text(json.dumps(dict(task=task, algo=algo, preset=preset, wall_s=wall,
+                                                      device=str(jax.devices()[0].device_kind), date=date,
+                                                      runs=records), indent=1))
+    lines = ["| run | physics | hyperparameters | seed | relative reward |", "|---|---|---|---:|---:|"]
+    for r in records:
+        rel = "undefined" if r["relative_reward"] is None else f"{r['relative_reward']:.3f} +- {r['relative_std']:.3f}"
+        lines.append(f"| {r['name']} | {r['physics'] or 'default'} | {r['hparams'] or 'defaults'} | {r['seed']} | {rel} |")
+    (out / "summary.md").write_text(f"# sweep: {task} {algo}, preset {preset}, {len(records)} runs in {wall:.0f}s\n\n"
+                                    + "\n".join(lines) + "\n")
+    log(f"{len(points)} runs done in {wall:.0f}s")
+    return records

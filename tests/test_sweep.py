@@ -1,0 +1,59 @@
+"""`ganmpc-jax sweep`: a grid of physics x hyperparameters x seeds in one vmapped call, equal to
+runs made one at a time; a folder per point and a summary."""
+
+import json
+
+import jax
+import numpy as np
+import pytest
+
+from ganmpc_jax import cli, config as config_lib, demos, envs, sweep
+from ganmpc_jax.agent import make_models
+from ganmpc_jax.evaluate import eval_seed
+from ganmpc_jax.train import compiled_grid, demo_data
+
+TINY = dict(num_demos=4, traj_len=20, n_pre=1, bc_epochs=2, policy_hidden=(16,), eval_episodes=2, eval_len=10)
+
+
+def test_grid_is_the_full_product():
+    pts = sweep.grid({"pole_mass": [1.0, 3.0]}, {"lr_bc": [1e-4, 1e-2], "r1": [1.0]}, seeds=2)
+    assert len(pts) == 8 and pts[0] == {"physics": {"pole_mass": 1.0}, "hparams": {"lr_bc": 1e-4, "r1": 1.0}, "seed": 0}
+    assert len({json.dumps(p, sort_keys=True) for p in pts}) == 8
+
+
+def test_sweep_points_equal_runs_made_one_at_a_time(tmp_path):
+    from conftest import record_test_demos
+
+    d = demos.load("cartpole", record_test_demos(tmp_path / "d" / "cartpole.npz", task="cartpole"))
+    pts = sweep.grid({"pole_mass": [1.0, 3.0]}, {"lr_bc": [1e-4, 1e-2]}, seeds=1)
+    recs = sweep.run_sweep("cartpole", "bc", pts, tmp_path / "s", preset="smoke", overrides=TINY, demos=d)
+    assert len(recs) == 4 and len({r["name"] for r in recs}) == 4
+    assert len({round(r["mean"], 6) for r in recs}) > 1  # the grid points really differ
+    # One point again, alone (unbatched hyperparameters and physics): the same returns.
+    cfg, hp = config_lib.resolve("cartpole", "bc", "smoke", TINY)
+    models = make_models(cfg)
+    p = pts[3]
+    one = compiled_grid(models)(jax.numpy.stack([jax.random.PRNGKey(p["seed"])]),
+                                jax.numpy.stack([jax.random.PRNGKey(eval_seed(p["seed"]))]),
+                                hp.replace(**p["hparams"]), envs.physics_params("cartpole", **p["physics"]),
+                                demo_data(d, cfg))[0]
+    np.testing.assert_allclose(recs[3]["returns"], np.asarray(one)[0], rtol=1e-4, atol=1e-4)
+    folder = tmp_path / "s" / recs[3]["name"]
+    assert json.loads((folder / "config.json").read_text())["hparams"]["lr_bc"] == pytest.approx(1e-2)
+    assert json.loads((folder / "eval.json").read_text())["relative_reward"] == pytest.approx(recs[3]["relative_reward"])
+    summary = json.loads((tmp_path / "s" / "summary.json").read_text())
+    assert len(summary["runs"]) == 4 and "| pole_mass3_lr_bc0.01_s0 |" in (tmp_path / "s" / "summary.md").read_text()
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["sweep", "--task", "pendulum", "--pole-mass", "1,0"], "--pole-mass"),
+    (["sweep", "--task", "pendulum", "--lr", "1e-3,abc"], "--lr"),
+    (["sweep", "--task", "pendulum", "--torso-mass", "2"], "does not apply"),
+    (["sweep", "--task", "pendulum", "--set", "lr=3"], "--set"),
+    (["sweep", "--task", "pendulum", "--polyak", "1.5"], "polyak"),
+])
+def test_sweep_bad_input_is_one_line(argv, needle, capsys, tmp_path):
+    assert cli.main(argv + ["--out", str(tmp_path / "w")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and needle in err[0], err
+    assert not (tmp_path / "w").exists()
