@@ -159,6 +159,12 @@ def _parser() -> argparse.ArgumentParser:
     w.add_argument("--set", metavar="KEY=VALUE,...", help="fixed static settings for the whole sweep, e.g. "
                    "eval_episodes=10,n_mpc=5 (these change the compiled program, so they cannot vary)")
 
+    v = sub.add_parser("render", help="an MP4 of a run's policy beside a demonstration (needs ganmpc-jax[render])")
+    v.add_argument("run_dir", type=pathlib.Path)
+    v.add_argument("--out", type=pathlib.Path, help="default <run_dir>/video.mp4")
+    v.add_argument("--steps", type=int, default=500, help="control steps (default 500, at most 1000)")
+    v.add_argument("--seed", type=int, default=0, help="the episode's initial-state seed")
+
     xp = sub.add_parser("export", help="write demonstrations as a Minari dataset (needs ganmpc-jax[minari])")
     xp.add_argument("--task", required=True, choices=TASKS)
     xp.add_argument("--demos", type=pathlib.Path, help="demonstration .npz (default: the shipped set of --task)")
@@ -482,6 +488,24 @@ def cmd_sweep(args) -> int:
     return 0
 
 
+def cmd_render(args) -> int:
+    from ganmpc_jax import render
+
+    if args.steps < 1:
+        raise CliError(f"--steps must be >= 1, got {args.steps}")
+    out = args.out or args.run_dir / "video.mp4"
+    if not (args.run_dir / "config.json").is_file():
+        raise CliError(f"not a run folder: {args.run_dir / 'config.json'} is missing")
+    _writable_dir(out.parent)
+    try:
+        info = render.render_run(args.run_dir, out, steps=args.steps, seed=args.seed)
+    except ImportError as e:
+        raise CliError(str(e)) from None
+    print(f"wrote {info['path']}: {info['frames']} frames; return over them: imitator "
+          f"{info['imitator_return']:.1f}, demonstrator {info['demonstrator_return']:.1f}")
+    return 0
+
+
 def cmd_export(args) -> int:
     from ganmpc_jax import demos as demos_lib, export
 
@@ -584,7 +608,7 @@ def main(argv: list[str] | None = None) -> int:
         args = _parser().parse_args(argv)
         return {"train": cmd_train, "eval": cmd_eval, "expert": cmd_expert, "demos": cmd_demos,
                 "reproduce": cmd_reproduce, "export": cmd_export,
-                "sweep": cmd_sweep}[args.command](args)
+                "sweep": cmd_sweep, "render": cmd_render}[args.command](args)
     except CliError as e:
         print(f"ganmpc-jax: error: {e}", file=sys.stderr)
         return 2

@@ -7,6 +7,9 @@ the cache makes every compile after the first one cheap.
 import os
 import tempfile
 
+# Headless rendering (tests/test_cli.py's render test): MuJoCo reads this when it is first imported.
+os.environ.setdefault("MUJOCO_GL", "egl")
+
 import jax
 import pytest
 

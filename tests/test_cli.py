@@ -166,3 +166,14 @@ def test_help_and_argument_errors_need_no_jax():
     assert "HEAVY []" in proc.stdout, proc.stdout[-300:]
     assert "warp" not in proc.stdout + proc.stderr
     assert "invalid choice: 'walker'" in proc.stderr
+
+
+@pytest.mark.slow
+def test_render_writes_a_video_of_the_policy_beside_the_demonstrator(run_dir, tmp_path, capsys):
+    imageio = pytest.importorskip("imageio.v2")
+    out = tmp_path / "v.mp4"
+    assert cli.main(["render", str(run_dir), "--steps", "6", "--out", str(out)]) == 0
+    assert "7 frames" in capsys.readouterr().out
+    frames = [f for f in imageio.get_reader(out)]
+    assert len(frames) == 7 and frames[0].shape[1] > frames[0].shape[0]  # two views side by side
+    assert frames[0].std() > 1.0  # not a blank frame
