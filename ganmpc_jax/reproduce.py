@@ -9,8 +9,9 @@ Each finished cell is appended to ``<out>/<table>.json`` at once, so an interrup
 where it stopped (``resume=True`` skips cells already recorded with the same settings). A record::
 
     {variant, label, algo, observed ("full" | "partial"), mean, std (of the per-seed means),
-     seed_means, seeds, episodes, length, demonstrator_return, paper: [mean, std] | null,
-     preset, overrides, wall_s, device, versions, date}
+     seed_means, returns, episode_std (mean over seeds of the per-episode std), seeds, episodes,
+     length, demonstrator_return, paper: [mean, std] | null, preset, config, hparams, overrides,
+     metrics_last, wall_s, device, versions, date}
 
 ``write_markdown`` and ``write_chart`` turn the records into ``<table>.md`` (ours beside the
 paper's, marked where ours is below) and ``<table>.png``.
@@ -127,6 +128,7 @@ def run_cell(cell: Cell, *, seeds: int, preset: str = "paper", overrides: dict |
         returns=returns.tolist(), episode_std=float((returns / demo).std(axis=1).mean()), seeds=list(range(seeds)),
         episodes=int(cfg.eval_episodes), length=int(cfg.eval_len), demonstrator_return=demo,
         paper=list(cell.paper) if cell.paper else None, preset=preset,
+        config=cfg.to_dict(), hparams=hp.to_dict(),
         overrides=json.loads(json.dumps(overrides or {})),
         metrics_last={k: np.asarray(v)[:, -1].tolist() for k, v in metrics.items()},
         wall_s=wall, device=str(jax.devices()[0].device_kind), versions=_versions(),
