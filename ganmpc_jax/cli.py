@@ -157,7 +157,7 @@ def _parser() -> argparse.ArgumentParser:
         w.add_argument("--" + key.replace("_", "-"), metavar="V1,V2,...",
                        help=f"comma-separated values (default {getattr(HParams(), key):g})")
     w.add_argument("--set", metavar="KEY=VALUE,...", help="fixed static settings for the whole sweep, e.g. "
-                   "eval_episodes=10,n_mpc=5 (these change the compiled program, so they cannot vary)")
+                   "eval_episodes=10,n_mpc=5,dyn_hidden=64/64 (these change the compiled program, so they cannot vary)")
 
     v = sub.add_parser("render", help="an MP4 of a run's policy beside a demonstration (needs ganmpc-jax[render])")
     v.add_argument("run_dir", type=pathlib.Path)
