@@ -143,12 +143,13 @@ def make_actor(models: Models) -> Callable[[Policy, jax.Array], jax.Array]:
 
 
 def make_episode_chunks(models: Models):
-    """``(start, advance)``: :func:`env_rollouts`' episodes in pieces, for progress on long runs.
+    """``(start, advance)``: episodes in the real env with the policy, in pieces of any length.
 
-    ``start(key, physics, num) -> states`` draws the ``num`` initial states exactly as
-    :func:`env_rollouts` does; ``advance(policy, states, physics, steps) -> (states, rewards (num,
-    steps))`` runs ``steps`` more control steps. Chaining ``advance`` calls gives the same
-    trajectories as one :func:`env_rollouts` call with the same key.
+    ``start(key, physics, num) -> states`` draws ``num`` initial states (episode ``i`` from
+    ``jax.random.split(key, num)[i]``); ``advance(policy, states, physics, steps) -> (states,
+    (obs (num, steps, n), actions (num, steps, m), rewards (num, steps)))`` runs ``steps`` more
+    control steps (``obs`` are the observations the actions were taken in). :func:`env_rollouts`
+    is one ``advance`` of the whole length; the CLI chains several for its progress bar.
     """
     env, act = models.env, make_actor(models)
 
@@ -158,8 +159,9 @@ def make_episode_chunks(models: Models):
     def advance(policy, states, physics, steps):
         def episode(state):
             def step(state, _):
-                nxt = env.step(state, act(policy, state.obs), physics=physics)
-                return nxt, nxt.reward
+                action = act(policy, state.obs)
+                nxt = env.step(state, action, physics=physics)
+                return nxt, (state.obs, action, nxt.reward)
 
             return jax.lax.scan(step, state, None, length=steps)
 
@@ -174,20 +176,9 @@ def env_rollouts(models: Models, policy: Policy, physics, key: jax.Array, num: i
     Returns:
       ``(obs (num, length+1, n), actions (num, length, m), rewards (num, length))``.
     """
-    env, act = models.env, make_actor(models)
-
-    def episode(key):
-        state = env.reset(key, physics=physics)
-
-        def step(state, _):
-            action = act(policy, state.obs)
-            nxt = env.step(state, action, physics=physics)
-            return nxt, (state.obs, action, nxt.reward)
-
-        last, (obs, actions, rewards) = jax.lax.scan(step, state, None, length=length)
-        return jnp.concatenate([obs, last.obs[None]], axis=0), actions, rewards
-
-    return jax.vmap(episode)(jax.random.split(key, num))
+    start, advance = make_episode_chunks(models)
+    last, (obs, actions, rewards) = advance(policy, start(key, physics, num), physics, length)
+    return jnp.concatenate([obs, last.obs[:, None]], axis=1), actions, rewards
 
 
 def make_generator(models: Models):

@@ -285,7 +285,7 @@ def _evaluate(models, policy, physics_params, seed, episodes, length, demo_retur
     bar = _Progress(length, "evaluating")
     rewards = []
     for done in range(chunk, length + 1, chunk):
-        states, r = advance(policy, states, physics_params)
+        states, (_, _, r) = advance(policy, states, physics_params)
         rewards.append(np.asarray(r))
         bar.update(done, "steps")
     returns = np.concatenate(rewards, axis=1).sum(axis=1)
