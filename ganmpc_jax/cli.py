@@ -445,14 +445,8 @@ def cmd_sweep(args) -> int:
             raise CliError(f"--{flag.replace('_', '-')}: no values given")
         return vals
 
-    physics = {}
-    for name, (typ, tasks) in PHYSICS_FLAGS.items():
-        text = getattr(args, name)
-        if text is None:
-            continue
-        if args.task not in tasks:
-            raise CliError(f"--{name.replace('_', '-')} does not apply to task {args.task}")
-        physics[name] = values(name, text, _finite_positive(name) if typ is float else str)
+    physics = {name: values(name, text, _finite_positive(name) if PHYSICS_FLAGS[name][0] is float else str)
+               for name, text in _physics_from_args(args).items()}  # the flags' task check, as train's
     hparams = {k: values(k, getattr(args, k), float) for k in HPARAM_KEYS if getattr(args, k) is not None}
     if args.seeds < 1:
         raise CliError(f"--seeds must be >= 1, got {args.seeds}")
