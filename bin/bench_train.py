@@ -32,6 +32,15 @@ def _timed(fn, *args):
     return out, time.perf_counter() - t0
 
 
+def _value(text: str):
+    for typ in (int, float):
+        try:
+            return typ(text)
+        except ValueError:
+            pass
+    return text
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--task", default="pendulum")
@@ -41,8 +50,16 @@ def main(argv=None) -> int:
     p.add_argument("--iterations", type=int, help="iterations to time (default: the config's n_mpc)")
     p.add_argument("--eval-episodes", type=int, help="default: the config's (paper: 50)")
     p.add_argument("--physics", default="pole_mass=2", help="imitator physics, e.g. pole_mass=2")
+    p.add_argument("--set", default="", help="static settings, e.g. mpc_guess=warm,ilqr_cost_tol=1e-4,"
+                   "ilqr_line_search=backtracking")
+    p.add_argument("--compile-cache", type=pathlib.Path, help="JAX's persistent compilation cache folder (as the "
+                   "CLI's --compile-cache); run twice to time a second process's compile")
     p.add_argument("--json", type=pathlib.Path, help="also write the figures here")
     args = p.parse_args(argv)
+    if args.compile_cache:
+        jax.config.update("jax_compilation_cache_dir", str(args.compile_cache))
+        jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
+        jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
 
     from ganmpc_jax import config as config_lib, demos as demos_lib, envs
     from ganmpc_jax.agent import make_models
@@ -50,7 +67,11 @@ def main(argv=None) -> int:
 
     physics = {k: (float(v) if k != "broken_ankle" else v) for k, v in
                (kv.split("=") for kv in args.physics.split(",") if kv)}
-    cfg, hp = config_lib.resolve(args.task, args.algo, args.preset)
+    overrides = {}
+    for item in filter(None, args.set.split(",")):
+        k, v = item.split("=")
+        overrides[k] = _value(v)
+    cfg, hp = config_lib.resolve(args.task, args.algo, args.preset, overrides)
     demo_note = "shipped"
     if args.demos:
         d = demos_lib.load(args.task, args.demos)
@@ -98,7 +119,7 @@ def main(argv=None) -> int:
     returns, eval_run = _timed(eval_c, key, pol, ph)
     total = time.perf_counter() - t_all
 
-    res = dict(task=args.task, algo=args.algo, preset=args.preset, physics=physics, demos=demo_note,
+    res = dict(task=args.task, algo=args.algo, preset=args.preset, overrides=overrides, physics=physics, demos=demo_note,
                iterations=iters, n_mpc=cfg.n_mpc, eval_episodes=episodes, eval_len=cfg.eval_len,
                init_compile_s=init_compile, init_run_s=init_run, step_compile_s=step_compile,
                step_s=times, step_median_s=float(np.median(times)), eval_compile_s=eval_compile,

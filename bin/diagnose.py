@@ -8,6 +8,9 @@ For one task and imitator physics this pre-trains the models (Algorithm 1's init
   * ``mpc-track``   the MPC with the engineered cost only (learned term's weight forced to ~0):
                     iLQR over the learned dynamics towards N_Psi's targets;
   * ``mpc-init``    the MPC as the GAN starts it (learned terminal term at its initial weight);
+  * ``bc-gainK``    the BC action times K, clipped to the limits (a probe, not a method: what a
+                    one-step inverse-dynamics imitator of a body with 1/K of the control authority
+                    would do);
   * the learned dynamics' open-loop error on the imitator's own transitions (BC episodes in the
     imitator's env): normalised RMSE after 1, 5 and H steps of the recorded actions.
 
@@ -68,6 +71,30 @@ def dynamics_error(models, policy, obs, actions, horizons):
     errs = jax.vmap(lambda ep: jax.vmap(lambda t0: from_start(ep, t0))(starts))(jnp.arange(E))
     errs = np.asarray(errs)  # (E, S, H, n)
     return {f"dyn_rmse_{h}": float(np.sqrt(np.mean(errs[:, :, h - 1] ** 2))) for h in horizons}
+
+
+def _gain_evaluate(models, gain):
+    """``evaluate(key, policy, physics, episodes, length)`` of the policy ``clip(gain * pi_BC(s))``.
+
+    Not a method: a probe of what a BC policy would need for a heavier body. Where the imitator is
+    the demonstrator with its control authority divided by ``k`` (a pendulum whose mass, hence
+    inertia and gravity torque, is ``k`` times larger), ``gain = k`` reproduces the demonstrator's
+    accelerations until the torque limit: the action a one-step inverse-dynamics imitator takes.
+    """
+    env = models.env
+
+    def evaluate(key, policy, physics, episodes, length):
+        def episode(k):
+            def step(s, _):
+                a = jnp.clip(gain * models.policy.apply(policy.bc, s.obs), -1.0, 1.0)
+                nxt = env.step(s, a, physics=physics)
+                return nxt, nxt.reward
+
+            return jax.lax.scan(step, env.reset(k, physics=physics), None, length=length)[1].sum()
+
+        return jax.vmap(episode)(jax.random.split(key, episodes))
+
+    return jax.jit(evaluate, static_argnums=(3, 4))
 
 
 def disc_probe(run_dir, lr, steps, seed=0):
@@ -162,6 +189,8 @@ def main():
             pol = policy._replace(cost=policy.cost._replace(alpha_logit=jnp.float32(-30.0)))
         elif variant == "mpc-init":
             fn, pol = compiled(models).evaluate, policy
+        elif variant.startswith("bc-gain"):  # BC's action times a gain, clipped: an inverse-dynamics probe
+            fn, pol = _gain_evaluate(models, float(variant[len("bc-gain"):])), policy
         else:
             raise SystemExit(f"unknown variant {variant!r}")
         returns = np.asarray(fn(eval_key, pol, physics_params, args.episodes, args.length))

@@ -75,14 +75,25 @@ def _make_models_cached(config: TrainConfig) -> Models:
 
 def _build_models(config: TrainConfig, env) -> Models:
     n, m = env.observation_size, env.action_size
+    dynamics = make_dynamics(DynamicsConfig(n, m, config.dyn_hidden, config.activation))
+    next_state = make_next_state(NextStateConfig(n, config.next_state_hidden))
+
+    def flow_fn(x, u, params):
+        """The imitator's predicted transition against the demonstrator's, in units of the
+        demonstrator's per-step change (``stage_cost="flow"``); ``params = (dyn, ns)``."""
+        dyn, ns = params
+        want = next_state.apply(ns, x)
+        return (dynamics.apply(dyn, x, u) - want) / ns.stats.delta.std, want
+
     return Models(
         config=config,
         env=env,
-        dynamics=make_dynamics(DynamicsConfig(n, m, config.dyn_hidden, config.activation)),
+        dynamics=dynamics,
         policy=make_policy(PolicyConfig(n, m, config.policy_hidden)),
-        next_state=make_next_state(NextStateConfig(n, config.next_state_hidden)),
+        next_state=next_state,
         cost=make_cost(CostConfig(n, m, config.horizon, config.cost_hidden, config.activation,
-                                    out_init_scale=float(config.cost_init_scale))),
+                                  out_init_scale=float(config.cost_init_scale), stage=config.stage_cost),
+                       flow_fn=flow_fn),
         discriminator=make_discriminator(DiscriminatorConfig(n, config.disc_hidden)),
         mask=tuple(float(v) for v in state_mask(env, config)),  # a tuple keeps Models hashable
     )
@@ -103,69 +114,138 @@ class Policy(NamedTuple):
 # ------------------------------------------------------------------------------ the MPC
 
 
-def make_planner(models: Models) -> Callable[[Policy, jax.Array], Any]:
-    """``plan(policy, obs (n,)) -> ILQRResult``, the Learnable-MPC solve of one state.
+def make_planner(models: Models) -> Callable[..., Any]:
+    """``plan(policy, obs (n,), us_guess=None, use_guess=True) -> ILQRResult``, the Learnable-MPC
+    solve of one state.
 
-    The initial control guess is the BC policy rolled out in the learned model (the paper sets
-    ``a_t = pi_BC(s~_t)``); the targets over the horizon are ``N_Psi`` applied repeatedly from the
-    current state (the demonstrator's predicted path), so the terminal target is where the
-    demonstrator would be ``H`` steps on.
+    The initial control guess is ``us_guess`` where given and ``use_guess`` (a traced bool: a warm
+    start), else the BC policy rolled
+    out in the learned model (the paper sets ``a_t = pi_BC(s~_t)``). The targets over the horizon
+    are ``N_Psi`` applied repeatedly from the current state (the demonstrator's predicted path), so
+    the terminal target is where the demonstrator would be ``H`` steps on. With
+    ``stage_cost="flow"`` the stage distance instead compares each planned transition with N_Psi's
+    from the same planned state (see :mod:`ganmpc_jax.models.cost`). The BC plan is the action
+    penalty's reference (``action_ref="guess"``) whatever the initial guess.
     """
     cfg = models.config
     H = cfg.horizon
     mask = jnp.asarray(models.mask)
 
-    def plan(policy: Policy, obs: jax.Array):
+    def plan(policy: Policy, obs: jax.Array, us_guess: jax.Array | None = None, use_guess=True):
         def bc_step(x, _):
             u = models.policy.apply(policy.bc, x)
             return models.dynamics.apply(policy.dyn, x, u), u
 
-        _, us_init = jax.lax.scan(bc_step, obs, None, length=H)
+        _, us_bc = jax.lax.scan(bc_step, obs, None, length=H)
         goals = models.next_state.predict_horizon(policy.ns, obs, H)  # (H, n)
         target = jnp.concatenate([obs[None], goals], axis=0)  # (H+1, n)
-        action_ref = jax.lax.stop_gradient(us_init) if cfg.action_ref == "guess" else None
+        action_ref = jax.lax.stop_gradient(us_bc) if cfg.action_ref == "guess" else None
+        flow = jax.lax.stop_gradient((policy.dyn, policy.ns)) if cfg.stage_cost == "flow" else None
         cost_params = bind_cost_params(policy.cost, jax.lax.stop_gradient(target), policy.obs_stats,
                                        mask=mask, gamma=policy.gamma, action_weight=policy.action_weight,
-                                       action_ref=action_ref)
+                                       action_ref=action_ref, flow=flow)
+        us_init = us_bc if us_guess is None else jnp.where(use_guess, jax.lax.stop_gradient(us_guess), us_bc)
         return mpc.ilqr(models.cost.cost, models.dynamics.dynamics, obs, us_init, cost_params, policy.dyn,
                         num_iterations=cfg.ilqr_iterations, u_min=-jnp.ones(models.env.action_size),
-                        u_max=jnp.ones(models.env.action_size))
+                        u_max=jnp.ones(models.env.action_size), cost_tol=cfg.ilqr_cost_tol,
+                        line_search_mode=cfg.ilqr_line_search)
 
     return plan
 
 
+class MPCCarry(NamedTuple):
+    """What the receding-horizon policy carries between steps (one episode's worth).
+
+    Attributes:
+      us: ``(H, m)`` the previous plan shifted by one stage (the warm start), zeros before the first.
+      started: ``()`` bool, whether ``us`` holds a plan yet (else the BC guess is used).
+      iterations: ``()`` iLQR iterations spent so far (for reports).
+      steps: ``()`` decisions taken so far.
+    """
+
+    us: jax.Array
+    started: jax.Array
+    iterations: jax.Array
+    steps: jax.Array
+
+
+def make_receding_actor(models: Models):
+    """``(init, act)``: the MPC policy with its carry; the one receding-horizon loop of the package.
+
+    ``init() -> MPCCarry``; ``act(policy, carry, obs (n,)) -> (carry, action (m,))``. Each decision
+    is one :func:`ganmpc_jax.mpc.mpc_step`: with ``mpc_guess="warm"`` the solve starts from the
+    previous plan shifted by one stage (the BC guess at the first step), with ``"bc"`` from the BC
+    guess every time. For ``algo="bc"`` the action is the BC policy's.
+    """
+    cfg = models.config
+    H, m = cfg.horizon, models.env.action_size
+    plan = make_planner(models)
+
+    def init() -> MPCCarry:
+        return MPCCarry(jnp.zeros((H, m), jnp.float32), jnp.bool_(False), jnp.int32(0), jnp.int32(0))
+
+    def act(policy: Policy, carry: MPCCarry, obs: jax.Array):
+        if cfg.algo == "bc":
+            return carry._replace(steps=carry.steps + 1), models.policy.apply(policy.bc, obs)
+        if cfg.mpc_guess == "warm":
+            def solve(x, us_guess):  # the BC guess until a plan exists (a select: no second solve)
+                return plan(policy, x, us_guess, carry.started)
+        else:
+            def solve(x, us_guess):
+                return plan(policy, x)
+        step = mpc.mpc_step(solve, obs, carry.us)
+        new = MPCCarry(step.us_next, jnp.bool_(True), carry.iterations + step.result.iterations, carry.steps + 1)
+        return new, step.action
+
+    return init, act
+
+
 def make_actor(models: Models) -> Callable[[Policy, jax.Array], jax.Array]:
-    """``act(policy, obs (n,)) -> action (m,)``: the MPC's first action, or BC's for ``bc``."""
+    """``act(policy, obs) -> action (m,)``: one decision without a carry (a cold solve from the
+    BC guess, or BC's action for ``bc``); see :func:`make_receding_actor` for the warm start."""
     if models.config.algo == "bc":
         return lambda policy, obs: models.policy.apply(policy.bc, obs)
     plan = make_planner(models)
     return lambda policy, obs: plan(policy, obs).us[0]
 
 
+class EpisodeState(NamedTuple):
+    """The state of a batch of episodes between pieces: the env states and the policy's carries."""
+
+    env: Any
+    mpc: MPCCarry
+
+
 def make_episode_chunks(models: Models):
     """``(start, advance)``: episodes in the real env with the policy, in pieces of any length.
 
-    ``start(key, physics, num) -> states`` draws ``num`` initial states (episode ``i`` from
+    ``start(key, physics, num) -> EpisodeState`` draws ``num`` initial states (episode ``i`` from
     ``jax.random.split(key, num)[i]``); ``advance(policy, states, physics, steps) -> (states,
     (obs (num, steps, n), actions (num, steps, m), rewards (num, steps)))`` runs ``steps`` more
-    control steps (``obs`` are the observations the actions were taken in). :func:`env_rollouts`
-    is one ``advance`` of the whole length; the CLI chains several for its progress bar.
+    control steps (``obs`` are the observations the actions were taken in), the MPC's warm start
+    carried across pieces. :func:`env_rollouts` is one ``advance`` of the whole length; the CLI
+    chains several for its progress bar. ``states.mpc.iterations / states.mpc.steps`` is the mean
+    iLQR iterations per decision.
     """
-    env, act = models.env, make_actor(models)
+    env = models.env
+    init, act = make_receding_actor(models)
 
     def start(key, physics, num):
-        return jax.vmap(lambda k: env.reset(k, physics=physics))(jax.random.split(key, num))
+        env_states = jax.vmap(lambda k: env.reset(k, physics=physics))(jax.random.split(key, num))
+        return EpisodeState(env_states, jax.vmap(lambda _: init())(jnp.arange(num)))
 
     def advance(policy, states, physics, steps):
-        def episode(state):
-            def step(state, _):
-                action = act(policy, state.obs)
+        def episode(env_state, carry):
+            def step(c, _):
+                state, carry = c
+                carry, action = act(policy, carry, state.obs)
                 nxt = env.step(state, action, physics=physics)
-                return nxt, (state.obs, action, nxt.reward)
+                return (nxt, carry), (state.obs, action, nxt.reward)
 
-            return jax.lax.scan(step, state, None, length=steps)
+            (env_state, carry), out = jax.lax.scan(step, (env_state, carry), None, length=steps)
+            return EpisodeState(env_state, carry), out
 
-        return jax.vmap(episode)(states)
+        return jax.vmap(episode)(states.env, states.mpc)
 
     return start, advance
 
@@ -178,19 +258,21 @@ def env_rollouts(models: Models, policy: Policy, physics, key: jax.Array, num: i
     """
     start, advance = make_episode_chunks(models)
     last, (obs, actions, rewards) = advance(policy, start(key, physics, num), physics, length)
-    return jnp.concatenate([obs, last.obs[:, None]], axis=1), actions, rewards
+    return jnp.concatenate([obs, last.env.obs[:, None]], axis=1), actions, rewards
 
 
 def make_generator(models: Models):
     """``generate(policy, x0 (n,)) -> (states (P, n), actions (P-1, m))`` in the learned model.
 
     With ``gen_rollout="receding"`` each step solves the MPC from the current model state and
-    applies its first action: the receding-horizon rollout of Section 4 (P-1 solves). With
+    applies its first action: the receding-horizon rollout of Section 4 (P-1 solves, warm-started
+    as ``mpc_guess`` says). With
     ``"plan"`` the rollout is the first P states of the one plan iLQR makes from ``x0`` (one
     solve; what the authors' code does; needs ``P <= H + 1``). Both are differentiable in the
     cost parameters through the solver's implicit gradients.
     """
     plan = make_planner(models)
+    init, act = make_receding_actor(models)
     P = models.config.gen_len
 
     def generate(policy: Policy, x0: jax.Array):
@@ -198,11 +280,12 @@ def make_generator(models: Models):
             result = plan(policy, x0)
             return result.xs[:P], result.us[: P - 1]
 
-        def step(x, _):
-            u = plan(policy, x).us[0]
-            return models.dynamics.apply(policy.dyn, x, u), (x, u)
+        def step(c, _):
+            x, carry = c
+            carry, u = act(policy, carry, x)
+            return (models.dynamics.apply(policy.dyn, x, u), carry), (x, u)
 
-        x_last, (xs, us) = jax.lax.scan(step, x0, None, length=P - 1)
+        (x_last, _), (xs, us) = jax.lax.scan(step, (x0, init()), None, length=P - 1)
         return jnp.concatenate([xs, x_last[None]], axis=0), us
 
     return generate

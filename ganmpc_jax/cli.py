@@ -107,7 +107,8 @@ def _parser() -> argparse.ArgumentParser:
     fields = {f.name: f for f in dataclasses.fields(TrainConfig)}
     docs = {**_attribute_docs(TrainConfig), **_attribute_docs(HParams)}
     choices = {"activation": ["relu", "swish", "tanh"], "state_mask": ["partial"], "action_ref": ["zero", "guess"],
-               "gen_rollout": ["receding", "plan"]}
+               "gen_rollout": ["receding", "plan"], "stage_cost": ["track", "flow"],
+               "mpc_guess": ["bc", "warm"], "ilqr_line_search": ["parallel", "backtracking", "auto"]}
     zero_ok = {"n_pre", "n_dyn", "n_mpc", "bc_epochs", "ns_epochs", "disc_steps", "gen_steps"}
     for key in STATIC_KEYS:
         if key in ("task", "algo"):
@@ -120,8 +121,9 @@ def _parser() -> argparse.ArgumentParser:
                            help=f"{text} (positive integers, comma separated; default {','.join(map(str, default))})")
         elif key in choices:
             h.add_argument(flag, choices=choices[key], help=f"{text} (default {default})")
-        elif isinstance(default, float):
-            h.add_argument(flag, type=float, help=f"{text} (in (0, 1]; default {default:g})")
+        elif isinstance(default, float) or key == "ilqr_cost_tol":
+            shown = "the solver's" if default is None else f"{default:g}"
+            h.add_argument(flag, type=float, help=f"{text} (in (0, 1]; default {shown})")
         else:
             h.add_argument(flag, type=int, help=f"{text} (integer >= {0 if key in zero_ok else 1}; default {default})")
     for key in HPARAM_KEYS:
@@ -148,6 +150,8 @@ def _parser() -> argparse.ArgumentParser:
     w.add_argument("--task", required=True, choices=TASKS)
     w.add_argument("--algo", default="gan-mpc", choices=ALGOS)
     w.add_argument("--seeds", type=int, default=1, help="seeds per grid point (default 1)")
+    w.add_argument("--first-seed", type=int, default=0, help="the first training seed (default 0; tune on "
+                   "seeds >= 100, apart from the tables' 0, 1, 2; evaluation seeds are 1_000_000 + seed)")
     w.add_argument("--preset", default="paper", choices=sorted(PRESETS))
     w.add_argument("--out", type=pathlib.Path, required=True)
     for name, (typ, tasks) in PHYSICS_FLAGS.items():
@@ -193,7 +197,39 @@ def _parser() -> argparse.ArgumentParser:
     d.add_argument("--episodes", type=int, default=50)
     d.add_argument("--seed", type=int, default=12345)
     d.add_argument("--out", type=pathlib.Path, help="default: the package's shipped file for --task")
+    for sp in sub.choices.values():  # every command compiles JAX programs
+        c = sp.add_argument_group("compilation cache")
+        c.add_argument("--compile-cache", type=pathlib.Path, metavar="DIR",
+                       help="JAX's persistent compilation cache, so that a second run of the same configuration "
+                            f"skips compiling (default $GANMPC_JAX_CACHE or {_default_cache_dir()})")
+        c.add_argument("--no-compile-cache", action="store_true", help="compile everything afresh in this process")
     return p
+
+
+def _default_cache_dir() -> pathlib.Path:
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return pathlib.Path(base) / "ganmpc-jax" / "jax"
+
+
+def _enable_compile_cache(args) -> pathlib.Path | None:
+    """Points JAX's persistent compilation cache at the chosen folder (before anything compiles).
+
+    Every program is cached however quick its compile (JAX's default skips those under a second),
+    since a run's many small programs add up. Returns the folder, or None when turned off."""
+    if getattr(args, "no_compile_cache", False):
+        return None
+    folder = args.compile_cache or pathlib.Path(os.environ.get("GANMPC_JAX_CACHE") or _default_cache_dir())
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise CliError(f"--compile-cache {folder}: cannot create it ({e.strerror}); pass another folder or "
+                       "--no-compile-cache") from None
+    import jax
+
+    jax.config.update("jax_compilation_cache_dir", str(folder))
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
+    jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
+    return folder
 
 
 class _Progress:
@@ -291,6 +327,11 @@ def _evaluate(models, policy, physics_params, seed, episodes, length, demo_retur
     returns = np.concatenate(rewards, axis=1).sum(axis=1)
     result = evaluate.record(returns, float(demo_return), seed=seed, length=length, wall_s=time.time() - t0)
     result["compile_s"] = compile_s
+    result["run_s"] = result["wall_s"] - compile_s
+    if models.config.algo != "bc":  # what a receding-horizon decision cost, in solver iterations
+        result["ilqr_iterations_per_step"] = float(np.sum(states.mpc.iterations) / max(1, np.sum(states.mpc.steps)))
+        print(f"evaluation: {result['run_s']:.1f}s after compiling, {result['ilqr_iterations_per_step']:.2f} iLQR "
+              f"iterations per decision (mpc_guess={models.config.mpc_guess})", file=sys.stderr)
     return result
 
 
@@ -461,7 +502,7 @@ def cmd_sweep(args) -> int:
                               type(default)(text) if default is not None else text)
         except ValueError:
             raise CliError(f"--set: bad value {text!r} for {key}") from None
-    points = sweep.grid(physics, hparams, args.seeds)
+    points = sweep.grid(physics, hparams, args.seeds, args.first_seed)
     from ganmpc_jax import config as cfg_lib, envs
 
     try:
@@ -600,6 +641,7 @@ def main(argv: list[str] | None = None) -> int:
 
     try:
         args = _parser().parse_args(argv)
+        _enable_compile_cache(args)
         return {"train": cmd_train, "eval": cmd_eval, "expert": cmd_expert, "demos": cmd_demos,
                 "reproduce": cmd_reproduce, "export": cmd_export,
                 "sweep": cmd_sweep, "render": cmd_render}[args.command](args)

@@ -51,24 +51,27 @@ def render_run(run_dir, out: str | os.PathLike, *, steps: int = 500, seed: int =
 
     from ganmpc_jax import demos as demos_lib
     from ganmpc_jax.envs import get_task
-    from ganmpc_jax.agent import make_actor
+    from ganmpc_jax.agent import make_receding_actor
     from ganmpc_jax.envs import base as env_base
     from ganmpc_jax.runs import load_state
     from ganmpc_jax.train import policy_of
 
     resolved, models, hparams, physics_params, _, _, state = load_state(run_dir)
-    env, act, policy = models.env, make_actor(models), policy_of(state, hparams)
+    (init, act), policy = make_receding_actor(models), policy_of(state, hparams)
+    env = models.env
     steps = min(int(steps), env.episode_length)
 
     @jax.jit
     def episode(key):
         s0 = env.reset(key, physics=physics_params)
 
-        def step(s, _):
-            nxt = env.step(s, act(policy, s.obs), physics=physics_params)
-            return nxt, (nxt.pipeline_state.qpos, nxt.reward)
+        def step(c, _):
+            s, carry = c
+            carry, action = act(policy, carry, s.obs)
+            nxt = env.step(s, action, physics=physics_params)
+            return (nxt, carry), (nxt.pipeline_state.qpos, nxt.reward)
 
-        _, (qpos, rewards) = jax.lax.scan(step, s0, None, length=steps)
+        _, (qpos, rewards) = jax.lax.scan(step, (s0, init()), None, length=steps)
         return jnp.concatenate([s0.pipeline_state.qpos[None], qpos]), rewards
 
     qpos, rewards = (np.asarray(x) for x in episode(jax.random.PRNGKey(seed)))

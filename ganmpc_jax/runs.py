@@ -24,7 +24,7 @@ import jax
 import jax.numpy as jnp
 
 from ganmpc_jax import checkpoint, demos as demos_lib, envs
-from ganmpc_jax.agent import make_actor, make_models
+from ganmpc_jax.agent import make_models, make_receding_actor
 from ganmpc_jax.config import HParams, TrainConfig
 from ganmpc_jax.train import DemoData, TrainState, demo_data, init_state, policy_of
 
@@ -92,18 +92,19 @@ def load_policy(run_dir: str | pathlib.Path, step: int | None = None) -> PolicyF
         carry = policy.init(obs)
         carry, action = act(carry, obs)
 
-    The carry counts the steps taken; the planner itself warm-starts from the BC policy at every
-    step, so nothing else needs carrying.
+    The carry is the receding-horizon policy's (:class:`ganmpc_jax.agent.MPCCarry`): the previous
+    plan, shifted, which warm-starts the next solve when the run's ``mpc_guess`` is ``warm``, and
+    the steps taken. Start each episode from ``init``.
     """
     resolved, models, hparams, _, _, _, state = load_state(run_dir, step)
     policy = policy_of(state, hparams)
-    actor = make_actor(models)
+    start, actor = make_receding_actor(models)
 
     def init(obs):
         del obs
-        return jnp.int32(0)
+        return start()
 
     def act(carry, obs):
-        return carry + 1, actor(policy, jnp.asarray(obs, jnp.float32))
+        return actor(policy, carry, jnp.asarray(obs, jnp.float32))
 
     return PolicyFns(init, act, models.config)

@@ -59,6 +59,22 @@ class TrainConfig:
       action_ref: what the engineered action penalty measures actions against: ``zero``
         (``action_weight * |u|^2``, an effort penalty) or ``guess`` (``action_weight *
         |u - u_BC|^2``, the departure from the BC initial guess at each stage).
+      stage_cost: the engineered stage distance: ``track`` (the normalised distance of each planned
+        state to N_Psi's predicted path from the current state, ``(H+1, n)`` targets) or ``flow``
+        (at each planned state, the distance of the imitator's predicted next state to the one
+        N_Psi predicts the demonstrator would reach from there, in units of the demonstrator's
+        per-step change: an action is cheap when it makes the imitator's transition look like
+        the demonstrator's).
+      mpc_guess: the initial control guess of each receding-horizon solve (env rollouts, the
+        evaluation, receding generator rollouts, ``load_policy``): ``bc`` (the BC policy rolled out
+        in the learned model, at every step: the paper's) or ``warm`` (the previous step's plan
+        shifted by one stage, its last control repeated; BC's at an episode's first step).
+      ilqr_cost_tol: iLQR's convergence test on the relative decrease of the plan's cost per
+        accepted step (``None``: the solver's default, 10 float32 epsilons, which in practice
+        spends the whole ``ilqr_iterations`` budget); a solve that converges stops early.
+      ilqr_line_search: iLQR's line search (``ganmpc_jax.mpc.ilqr``'s ``line_search_mode``):
+        ``parallel`` (every step size at once), ``backtracking`` (one at a time, first acceptable:
+        cheaper on a CPU) or ``auto`` (backtracking on the CPU backend, parallel elsewhere).
       gen_rollout: the generator's trajectories: ``receding`` (P-1 MPC solves, each applying
         its first action: Section 4) or ``plan`` (the first P states of one solve from the
         window's first state, as the authors' code does: P-1 times cheaper; needs P <= H + 1).
@@ -92,6 +108,10 @@ class TrainConfig:
     cost_init_scale: float = 0.01
     action_ref: str = "guess"
     gen_rollout: str = "plan"
+    stage_cost: str = "track"
+    mpc_guess: str = "bc"
+    ilqr_cost_tol: float | None = None
+    ilqr_line_search: str = "parallel"
 
     def __post_init__(self):
         if self.task not in TASKS:
@@ -101,7 +121,7 @@ class TrainConfig:
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
             if f.name in ("task", "algo", "activation", "state_mask", "cost_init_scale", "action_ref",
-                          "gen_rollout"):
+                          "gen_rollout", "stage_cost", "mpc_guess", "ilqr_cost_tol", "ilqr_line_search"):
                 continue
             vals = v if isinstance(v, tuple) else (v,)
             zero_ok = f.name in ("n_pre", "n_dyn", "n_mpc", "bc_epochs", "ns_epochs", "disc_steps", "gen_steps")
@@ -120,6 +140,15 @@ class TrainConfig:
             raise ValueError(f"gen_rollout must be 'receding' or 'plan', got {self.gen_rollout!r}")
         if self.gen_rollout == "plan" and self.gen_len > self.horizon + 1:
             raise ValueError(f"gen_rollout='plan' needs gen_len <= horizon + 1, got {self.gen_len} > {self.horizon + 1}")
+        if self.ilqr_line_search not in ("parallel", "backtracking", "auto"):
+            raise ValueError(f"ilqr_line_search must be 'parallel', 'backtracking' or 'auto', got {self.ilqr_line_search!r}")
+        if self.mpc_guess not in ("bc", "warm"):
+            raise ValueError(f"mpc_guess must be 'bc' or 'warm', got {self.mpc_guess!r}")
+        if self.ilqr_cost_tol is not None and not (isinstance(self.ilqr_cost_tol, (int, float))
+                                                   and 0.0 < self.ilqr_cost_tol <= 1.0):
+            raise ValueError(f"ilqr_cost_tol must be None or lie in (0, 1], got {self.ilqr_cost_tol!r}")
+        if self.stage_cost not in ("track", "flow"):
+            raise ValueError(f"stage_cost must be 'track' or 'flow', got {self.stage_cost!r}")
         if self.action_ref not in ("zero", "guess"):
             raise ValueError(f"action_ref must be 'zero' or 'guess', got {self.action_ref!r}")
         if self.state_mask not in (None, "partial"):

@@ -28,13 +28,14 @@ from ganmpc_jax.train import compiled_grid, demo_data
 __all__ = ["grid", "run_sweep"]
 
 
-def grid(physics: dict[str, list], hparams: dict[str, list], seeds: int) -> list[dict]:
-    """Every combination: ``[{"physics": {...}, "hparams": {...}, "seed": s}]`` (seeds innermost)."""
+def grid(physics: dict[str, list], hparams: dict[str, list], seeds: int, first_seed: int = 0) -> list[dict]:
+    """Every combination: ``[{"physics": {...}, "hparams": {...}, "seed": s}]`` (seeds innermost),
+    seeds ``first_seed .. first_seed + seeds - 1`` (tune on seeds >= 100, apart from the tables' 0, 1, 2)."""
     p_keys, h_keys = sorted(physics), sorted(hparams)
     points = []
     for p_vals in itertools.product(*(physics[k] for k in p_keys)):
         for h_vals in itertools.product(*(hparams[k] for k in h_keys)):
-            for s in range(seeds):
+            for s in range(first_seed, first_seed + seeds):
                 points.append(dict(physics=dict(zip(p_keys, p_vals)), hparams=dict(zip(h_keys, h_vals)), seed=s))
     return points
 

@@ -145,7 +145,8 @@ def init_state(key: jax.Array, models: Models, hparams: HParams, data: DemoData)
     B = cfg.batch_size
     N, L = data.actions.shape[:2]
     n, m = models.env.observation_size, models.env.action_size
-    keys = jax.random.split(key, 9)
+    (k_dyn, k_dyn_fit, k_bc, k_bc_fit, k_ns, k_ns_fit, k_cost, k_disc,
+     k_state) = jax.random.split(key, 9)  # named, in this order, so that results stay as they were
 
     # Normalisation statistics come from the demonstrator's data (the only data at the start).
     obs_flat = data.obs[:, :-1].reshape(-1, n)
@@ -156,34 +157,34 @@ def init_state(key: jax.Array, models: Models, hparams: HParams, data: DemoData)
 
     sample_demo = lambda k: jax.random.randint(k, (B,), 0, demo_count)  # noqa: E731
 
-    dyn = models.dynamics.init(keys[0], trans_stats)
+    dyn = models.dynamics.init(k_dyn, trans_stats)
     dyn_optim = losses.make_optimizer(hparams.lr_dyn, hparams.clip)
     dyn_opt = dyn_optim.init(dyn)
     dyn, dyn_opt, _ = _fit(
         lambda p, b: losses.dynamics_loss(p, b, models.dynamics), dyn, dyn_optim, dyn_opt,
-        lambda k: _transitions(data.obs, data.actions, sample_demo(k), L), keys[1],
+        lambda k: _transitions(data.obs, data.actions, sample_demo(k), L), k_dyn_fit,
         cfg.n_pre * _steps_per_epoch(demo_count, B))
 
-    bc = models.policy.init(keys[2], obs_stats)
+    bc = models.policy.init(k_bc, obs_stats)
     bc_optim = losses.make_optimizer(hparams.lr_bc, hparams.clip)
     bc, _, _ = _fit(
         lambda p, b: losses.bc_loss(p, b, models.policy), bc, bc_optim, bc_optim.init(bc),
         lambda k: (lambda i: losses.StateActions(obs_flat[i], data.actions.reshape(-1, m)[i]))(sample_demo(k)),
-        keys[3], cfg.bc_epochs * _steps_per_epoch(demo_count, B))
+        k_bc_fit, cfg.bc_epochs * _steps_per_epoch(demo_count, B))
 
-    ns = models.next_state.init(keys[4], trans_stats)
+    ns = models.next_state.init(k_ns, trans_stats)
     ns_optim = losses.make_optimizer(hparams.lr_ns, hparams.clip)
     ns, _, _ = _fit(
         lambda p, b: losses.next_state_loss(p, b, models.next_state), ns, ns_optim, ns_optim.init(ns),
         lambda k: (lambda i: losses.StatePairs(obs_flat[i], next_flat[i]))(sample_demo(k)),
-        keys[5], cfg.ns_epochs * _steps_per_epoch(demo_count, B))
+        k_ns_fit, cfg.ns_epochs * _steps_per_epoch(demo_count, B))
 
-    cost = models.cost.init(keys[6])
-    disc = models.discriminator.init(keys[7], obs_stats, jnp.asarray(models.mask))
+    cost = models.cost.init(k_cost)
+    disc = models.discriminator.init(k_disc, obs_stats, jnp.asarray(models.mask))
     gan_optim = losses.make_optimizer(hparams.lr, hparams.clip)
     R = cfg.n_mpc * cfg.k_rollouts
     return TrainState(
-        key=keys[8], iteration=jnp.int32(0), dyn=dyn, dyn_opt=dyn_opt,
+        key=k_state, iteration=jnp.int32(0), dyn=dyn, dyn_opt=dyn_opt,
         cost=cost, cost_opt=gan_optim.init(cost), disc=disc, disc_opt=gan_optim.init(disc),
         bc=bc, ns=ns, obs_stats=obs_stats,
         buffer_obs=jnp.zeros((R, cfg.traj_len + 1, n), jnp.float32),

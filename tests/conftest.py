@@ -13,8 +13,9 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import jax
 import pytest
 
-jax.config.update("jax_compilation_cache_dir",
-                  os.environ.get("GANMPC_TEST_JAX_CACHE") or tempfile.mkdtemp(prefix="ganmpc-jax-cache-"))
+_CACHE = os.environ.get("GANMPC_TEST_JAX_CACHE") or tempfile.mkdtemp(prefix="ganmpc-jax-cache-")
+os.environ["GANMPC_JAX_CACHE"] = _CACHE  # the CLI's own cache (cli.main in tests) is this one too
+jax.config.update("jax_compilation_cache_dir", _CACHE)
 jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
 jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
 

@@ -94,7 +94,7 @@ def test_load_policy_drives_dm_control(run_dir):
         assert action.shape == (1,) and np.all(np.abs(action) <= 1.0)
         ts = env.step(action)
         obs = np.concatenate([np.ravel(v) for v in ts.observation.values()]).astype(np.float32)
-    assert int(carry) == 3
+    assert int(carry.steps) == 3 and bool(carry.started)  # the carry holds the last plan (the warm start)
 
 
 @pytest.mark.parametrize("argv, needle", [
@@ -177,3 +177,20 @@ def test_render_writes_a_video_of_the_policy_beside_the_demonstrator(run_dir, tm
     frames = [f for f in imageio.get_reader(out)]
     assert len(frames) == 7 and frames[0].shape[1] > frames[0].shape[0]  # two views side by side
     assert frames[0].std() > 1.0  # not a blank frame
+
+
+def test_compile_cache_folder_flag_and_off_switch(tmp_path, monkeypatch):
+    before = jax.config.jax_compilation_cache_dir
+    try:
+        args = cli._parser().parse_args(["eval", "somewhere", "--compile-cache", str(tmp_path / "c")])
+        assert cli._enable_compile_cache(args) == tmp_path / "c" and (tmp_path / "c").is_dir()
+        assert jax.config.jax_compilation_cache_dir == str(tmp_path / "c")
+        monkeypatch.setenv("GANMPC_JAX_CACHE", str(tmp_path / "env"))
+        assert cli._enable_compile_cache(cli._parser().parse_args(["eval", "x"])) == tmp_path / "env"
+        assert cli._enable_compile_cache(cli._parser().parse_args(["eval", "x", "--no-compile-cache"])) is None
+        (tmp_path / "file").write_text("")
+        with pytest.raises(cli.CliError, match="--compile-cache"):
+            cli._enable_compile_cache(cli._parser().parse_args(["eval", "x", "--compile-cache",
+                                                                str(tmp_path / "file" / "sub")]))
+    finally:
+        jax.config.update("jax_compilation_cache_dir", before)

@@ -172,7 +172,7 @@ def _solve_nl(x0, cp, dp, us_init, lo, hi, *, gradient: str = "implicit", **kw):
     )
 
 
-_nl_solve = jax.jit(_solve_nl, static_argnames=("gradient", "hessian", "grad_tol"))
+_nl_solve = jax.jit(_solve_nl, static_argnames=("gradient", "hessian", "grad_tol", "line_search_mode"))
 
 
 def _loss(res: mpc.ILQRResult, weights):
@@ -393,3 +393,20 @@ def test_bad_inputs_get_clear_errors():
         mpc.ilqr(_nl_cost, _nl_dynamics, x0, jnp.zeros((TT, MM)), cp, dp, num_iterations=2, u_min=jnp.zeros(3))
     with pytest.raises(ValueError, match="gradient"):
         mpc.ilqr(_nl_cost, _nl_dynamics, x0, jnp.zeros((TT, MM)), cp, dp, num_iterations=2, gradient="exact")
+
+
+def test_backtracking_line_search_reaches_the_parallel_solution():
+    """One step size at a time (CPU) and all at once (GPU) reach the same box-constrained optimum."""
+    x0, cp, dp = _nl_problem()
+    par = _nl_solve(x0, cp, dp, jnp.zeros((TT, MM)), *_bounds(True), line_search_mode="parallel")
+    back = _nl_solve(x0, cp, dp, jnp.zeros((TT, MM)), *_bounds(True), line_search_mode="backtracking")
+    assert bool(par.converged) and bool(back.converged)
+    np.testing.assert_allclose(back.us, par.us, atol=1e-6)
+    assert float(back.cost) == pytest.approx(float(par.cost), rel=1e-9)
+    # Its gradients are the implicit ones, whichever search found the solution.
+    g = [jax.grad(lambda c, m=m: _nl_solve(x0, c, dp, jnp.zeros((TT, MM)), *_bounds(True),
+                                          line_search_mode=m).cost)(cp) for m in ("parallel", "backtracking")]
+    for a, b in zip(jax.tree.leaves(g[0]), jax.tree.leaves(g[1])):
+        np.testing.assert_allclose(a, b, rtol=1e-6, atol=1e-9)
+    with pytest.raises(ValueError, match="line_search_mode"):
+        _nl_solve(x0, cp, dp, jnp.zeros((TT, MM)), *_bounds(True), line_search_mode="serial")

@@ -19,6 +19,8 @@ def test_grid_is_the_full_product():
     pts = sweep.grid({"pole_mass": [1.0, 3.0]}, {"lr_bc": [1e-4, 1e-2], "r1": [1.0]}, seeds=2)
     assert len(pts) == 8 and pts[0] == {"physics": {"pole_mass": 1.0}, "hparams": {"lr_bc": 1e-4, "r1": 1.0}, "seed": 0}
     assert len({json.dumps(p, sort_keys=True) for p in pts}) == 8
+    tuning = sweep.grid({"pole_mass": [1.0]}, {}, seeds=2, first_seed=100)
+    assert [p["seed"] for p in tuning] == [100, 101]
 
 
 def test_sweep_points_equal_runs_made_one_at_a_time(tmp_path):

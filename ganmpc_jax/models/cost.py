@@ -14,6 +14,12 @@ With ``z(.) = (. - mean_x) / std_x`` (the demonstrator's observation statistics)
     stage     = (1 - alpha) * state_weight * d_t + action_weight * ||u_t - r_t||^2
     terminal  = gamma * ((1 - alpha) * d_T + alpha * learned)
 
+With ``CostConfig.stage = "flow"`` the distance compares transitions instead of states: a
+``flow_fn(x, u, flow_params) -> (r (n,), g (n,))`` given to :func:`make_cost` returns the residual
+``r`` between the imitator's predicted next state and the demonstrator's (in units of the
+demonstrator's per-step change) and the demonstrator's next state ``g``; then ``d_t = ||M r||^2``
+for stages, ``d_T = 0``, and the learned term's target input is ``z(g)`` at ``x_T``.
+
 ``f_phi`` is an MLP with 4 hidden layers of 128 (ReLU), the paper's "cost model
 network"; ``gamma`` is the paper's terminal cost weight (1 in its table). Stage
 and terminal are chosen with ``jnp.where(t == T, ...)``: both are evaluated, which
@@ -91,6 +97,8 @@ class CostConfig:
       activation: its hidden activation (paper: ReLU).
       terminal_out_dim: output width of the terminal-cost MLP; ``None`` means ``n``.
       alpha_init: initial relative weight of the learned term, in ``(0, 1)``.
+      stage: ``"track"`` (distance of states to targets) or ``"flow"`` (distance of the
+        imitator's predicted transition to the demonstrator's; needs ``make_cost(flow_fn=...)``).
       out_init_scale: scale of the terminal MLP's output-layer initialisation relative to
         Glorot-uniform. The default 0.01 starts the learned term near zero (about 1e-4 of a plain
         Glorot start), so the MPC begins as the engineered tracking MPC; with 1.0 (plain Glorot,
@@ -107,6 +115,7 @@ class CostConfig:
     terminal_out_dim: int | None = None
     alpha_init: float = 0.5
     out_init_scale: float = 0.01
+    stage: str = "track"
 
     def __post_init__(self) -> None:
         check_dim(self.obs_dim, "CostConfig.obs_dim")
@@ -118,6 +127,8 @@ class CostConfig:
             check_dim(self.terminal_out_dim, "CostConfig.terminal_out_dim")
         if not 0.0 < self.alpha_init < 1.0:
             raise ValueError(f"CostConfig.alpha_init must lie in (0, 1), got {self.alpha_init!r}")
+        if self.stage not in ("track", "flow"):
+            raise ValueError(f"CostConfig.stage must be 'track' or 'flow', got {self.stage!r}")
         if not (isinstance(self.out_init_scale, (int, float)) and 0.0 < self.out_init_scale <= 1.0):
             raise ValueError(f"CostConfig.out_init_scale must lie in (0, 1], got {self.out_init_scale!r}")
 
@@ -148,6 +159,8 @@ class CostParams(NamedTuple):
       action_ref: ``(m,)`` or ``(T, m)`` reference ``r_t`` of the action penalty
         ``||u_t - r_t||^2``: zeros (a plain effort penalty) or the MPC's initial guess (a
         penalty on departing from the BC plan).
+      flow: what ``flow_fn`` reads (``stage="flow"``; e.g. the dynamics and N_Psi parameters,
+        gradients stopped), ``None`` otherwise.
     """
 
     learned: LearnedCostParams
@@ -158,6 +171,7 @@ class CostParams(NamedTuple):
     state_weight: jax.Array
     action_weight: jax.Array
     action_ref: jax.Array
+    flow: Any = None
 
 
 class CostTerms(NamedTuple):
@@ -204,6 +218,7 @@ def bind_cost_params(
     state_weight: float | jax.Array = 1.0,
     action_weight: float | jax.Array = DEFAULT_ACTION_WEIGHT,
     action_ref: jax.Array | None = None,
+    flow: Any = None,
 ) -> CostParams:
     """Assembles a :class:`CostParams` with the defaults filled in.
 
@@ -216,6 +231,7 @@ def bind_cost_params(
       state_weight: stage-distance weight.
       action_weight: action-penalty weight.
       action_ref: ``(m,)`` or ``(T, m)`` reference of the action penalty; ``None`` is zero.
+      flow: the parameters ``flow_fn`` reads (``stage="flow"``).
 
     Returns:
       The ``CostParams``; scalars become ``()`` arrays of the target's dtype.
@@ -240,19 +256,25 @@ def bind_cost_params(
         state_weight=jnp.asarray(state_weight, dtype),
         action_weight=jnp.asarray(action_weight, dtype),
         action_ref=action_ref,
+        flow=flow,
     )
 
 
-def make_cost(config: CostConfig) -> CostModel:
+def make_cost(config: CostConfig, flow_fn: Callable[[jax.Array, jax.Array, Any], tuple[jax.Array, jax.Array]]
+              | None = None) -> CostModel:
     """Builds the MPC cost's pure functions.
 
     Args:
       config: static settings; ``config.horizon`` is ``T``.
+      flow_fn: ``flow_fn(x, u, flow_params) -> (residual (n,), next_target (n,))``, required by
+        ``config.stage == "flow"`` (see the module docstring).
 
     Returns:
       A :class:`CostModel`.
     """
     n, horizon = config.obs_dim, config.horizon
+    if config.stage == "flow" and flow_fn is None:
+        raise ValueError("CostConfig.stage='flow' needs make_cost(config, flow_fn=...)")
     out = n if config.terminal_out_dim is None else config.terminal_out_dim
     net = MLP(hidden=config.hidden, out=out, activation=config.activation, out_scale=config.out_init_scale)
     alpha_logit0 = math.log(config.alpha_init) - math.log1p(-config.alpha_init)
@@ -269,6 +291,12 @@ def make_cost(config: CostConfig) -> CostModel:
                 f"got {x.shape} and {u.shape}; vmap over time and problems"
             )
         stats = jax.lax.stop_gradient(params.stats)
+        z_x = normalize(stats, x)
+        if config.stage == "flow":
+            residual, goal = flow_fn(x, u, params.flow)
+            z_goal = params.mask * normalize(stats, goal)
+            distance = jnp.where(t == horizon, 0.0, jnp.sum((params.mask * residual) ** 2))
+            return _combine(z_x, z_goal, distance, u, t, params)
         if params.target.ndim == 2:
             if params.target.shape != (horizon + 1, n):
                 raise ValueError(
@@ -278,9 +306,11 @@ def make_cost(config: CostConfig) -> CostModel:
             goal = params.target[jnp.clip(t, 0, params.target.shape[0] - 1)]
         else:
             goal = params.target
-        z_x = normalize(stats, x)
         z_goal = params.mask * normalize(stats, goal)
         distance = jnp.sum((params.mask * z_x - z_goal) ** 2)
+        return _combine(z_x, z_goal, distance, u, t, params)
+
+    def _combine(z_x, z_goal, distance, u, t, params) -> CostTerms:
         ref = params.action_ref
         if ref.ndim == 2:
             if ref.shape != (horizon, config.action_dim):

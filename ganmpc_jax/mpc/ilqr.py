@@ -129,6 +129,7 @@ class _Options(NamedTuple):
     concrete_time: bool
     reverse_jacobian: bool
     early_exit: bool
+    backtracking: bool
 
 
 class _Problem(NamedTuple):
@@ -360,25 +361,54 @@ def _iterate(problem: _Problem, opts: _Options, x0, cp, dp, lo, hi, it: _Iterate
     grad_norm = jnp.max(jnp.abs(_projected_gradient(it.us, bw.grad_u, lo, hi, opts.bounded)))
     at_optimum = grad_norm <= opts.grad_tol
 
-    # Line search over all step sizes at once.
     alphas = jnp.asarray(opts.alphas, dtype)
-    trial_xs, trial_us = jax.vmap(
-        lambda a: _line_search_rollout(problem, opts, x0, it, bw.k, bw.gain, a, lo, hi, dp)
-    )(alphas)
-    trial_cost = _safe_cost(jax.vmap(lambda xs, us: trajectory_cost(problem.cost, xs, us, cp, concrete_time=opts.concrete_time))(trial_xs, trial_us))
-    expected = alphas * bw.expected[0] + alphas**2 * bw.expected[1]  # predicted change (<= 0)
-    decrease = it.cost - trial_cost
-    good = bw.ok & (trial_cost < it.cost) & (decrease >= -opts.armijo * expected)
+    floor = 100.0 * jnp.finfo(dtype).eps * jnp.abs(it.cost)
+
+    def trial(a):
+        xs_a, us_a = _line_search_rollout(problem, opts, x0, it, bw.k, bw.gain, a, lo, hi, dp)
+        return xs_a, us_a, _safe_cost(trajectory_cost(problem.cost, xs_a, us_a, cp, concrete_time=opts.concrete_time))
+
+    def is_good(a, c):
+        expected = a * bw.expected[0] + a**2 * bw.expected[1]  # predicted change (<= 0)
+        return bw.ok & (c < it.cost) & (it.cost - c >= -opts.armijo * expected)
+
     # At the rounding floor of J a cost comparison cannot rank steps any more; there a full step
     # whose predicted and actual changes are both within rounding is taken (the gradient test then
     # decides convergence). Without this, J-based line searches stall at |grad| ~ sqrt(eps |J|).
-    floor = 100.0 * jnp.finfo(dtype).eps * jnp.abs(it.cost)
-    at_floor = bw.ok & (jnp.abs(expected[0]) <= floor) & (jnp.abs(decrease[0]) <= floor)
-    best = jnp.where(jnp.any(good), jnp.argmin(jnp.where(good, trial_cost, jnp.inf)), 0)
-    descent = jnp.any(good) & ~at_optimum & ~it.converged
-    accepted = (jnp.any(good) | at_floor) & ~at_optimum & ~it.converged
+    def floor_ok(c):
+        return bw.ok & (jnp.abs(alphas[0] * bw.expected[0] + alphas[0] ** 2 * bw.expected[1]) <= floor) & (
+            jnp.abs(it.cost - c) <= floor)
 
-    new_xs, new_us, new_cost = trial_xs[best], trial_us[best], trial_cost[best]
+    if opts.backtracking:
+        # One step size at a time, largest first, stopping at the first acceptable one: on a
+        # compute-bound device (CPU) this usually costs one rollout instead of len(alphas).
+        def cond(c):
+            i, found = c[0], c[1]
+            return (i < len(opts.alphas)) & ~found & ~it.converged & ~at_optimum
+
+        def body(c):
+            i, _, _, xs_b, us_b, cost_b, floor_b = c
+            xs_a, us_a, c_a = trial(alphas[i])
+            good_a = is_good(alphas[i], c_a)
+            floor_a = (i == 0) & floor_ok(c_a)
+            keep = good_a | floor_a
+            pick_b = lambda p, q: jnp.where(keep, p, q)  # noqa: E731
+            return (i + 1, good_a, floor_b | floor_a, pick_b(xs_a, xs_b), pick_b(us_a, us_b), pick_b(c_a, cost_b),
+                    floor_b | floor_a)
+
+        init = (jnp.int32(0), jnp.bool_(False), jnp.bool_(False), it.xs, it.us, it.cost, jnp.bool_(False))
+        _, any_good, at_floor, new_xs, new_us, new_cost, _ = jax.lax.while_loop(cond, body, init)
+    else:
+        # Line search over all step sizes at once (free where the device is latency-bound).
+        trial_xs, trial_us, trial_cost = jax.vmap(trial)(alphas)
+        good = jax.vmap(is_good)(alphas, trial_cost)
+        any_good = jnp.any(good)
+        at_floor = floor_ok(trial_cost[0])
+        best = jnp.where(any_good, jnp.argmin(jnp.where(good, trial_cost, jnp.inf)), 0)
+        new_xs, new_us, new_cost = trial_xs[best], trial_us[best], trial_cost[best]
+    descent = any_good & ~at_optimum & ~it.converged
+    accepted = (any_good | at_floor) & ~at_optimum & ~it.converged
+
     # Linearise the candidate; its derivatives are the next iteration's model.
     new_lin = _linearize(problem.dynamics, new_xs, new_us, dp, opts.reverse_jacobian)
     new_quad = _quadratize(problem.cost, new_xs, new_us, cp, opts.concrete_time)
@@ -638,6 +668,7 @@ def ilqr(
     concrete_time: bool = True,
     jacobian: str = "fwd",
     early_exit: bool = True,
+    line_search_mode: str = "parallel",
 ) -> ILQRResult:
     """Solves min_us J(us) subject to the dynamics and u_min <= u <= u_max by iLQR.
 
@@ -672,7 +703,13 @@ def ilqr(
             added to Q_uu): divided by reg_factor after a successful step, multiplied otherwise.
         max_retries: backward passes retried with a larger mu when Q_uu + mu I is not positive
             definite, per iteration.
-        line_search: step sizes alpha tried at once, largest first.
+        line_search: step sizes alpha, largest first.
+        line_search_mode: "parallel" (default) rolls out every step size at once (vmap) and takes
+            the acceptable one of lowest cost: free where the device is latency-bound (GPU).
+            "backtracking" tries them one at a time and takes the first acceptable one: usually one
+            rollout instead of len(line_search), cheaper where the device is compute-bound (CPU).
+            "auto" picks backtracking on the CPU backend and parallel elsewhere. The two can take
+            different (both acceptable) steps, so solutions agree to the convergence tolerance.
         armijo: a step is taken only if it achieves this fraction of the predicted decrease.
         box_qp_iterations: projected-Newton iterations per box QP; default 1 for m = 1 (exact)
             and m + 1 otherwise, at most 8.
@@ -731,6 +768,13 @@ def ilqr(
         box_qp_iterations = 1 if m == 1 else min(m + 1, 8)
     if cost_tol is None:
         cost_tol = 10.0 * float(jnp.finfo(dtype).eps)
+    if line_search_mode not in ("parallel", "backtracking", "auto"):
+        raise ValueError(f"ilqr: line_search_mode must be 'parallel', 'backtracking' or 'auto', got {line_search_mode!r}")
+    if line_search_mode == "backtracking" and gradient == "unrolled":
+        raise ValueError("ilqr: line_search_mode='backtracking' is a while loop, which gradient='unrolled' cannot "
+                         "differentiate; use 'parallel' (or the implicit gradient)")
+    backtracking = line_search_mode == "backtracking" or (
+        line_search_mode == "auto" and gradient != "unrolled" and jax.default_backend() == "cpu")
 
     # Hoist closed-over arrays (tracers included) into explicit parameters so that custom_vjp
     # differentiates them and vmap sees them.
@@ -763,6 +807,7 @@ def ilqr(
         concrete_time=bool(concrete_time),
         reverse_jacobian=jacobian == "rev",
         early_exit=bool(early_exit),
+        backtracking=backtracking,
     )
     if gradient == "unrolled":
         return _solve(problem, opts, x0, us_init, cp, dp, lo, hi)

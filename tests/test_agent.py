@@ -1,0 +1,97 @@
+"""The receding-horizon agent: warm-started solves against cold ones, and the flow stage cost."""
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from ganmpc_jax import config as config_lib, demos
+from ganmpc_jax.agent import make_generator, make_models, make_planner, make_receding_actor
+from ganmpc_jax.models.cost import CostConfig, bind_cost_params, make_cost
+from ganmpc_jax.train import demo_data, init_state, policy_of
+
+# Tiny models, a solve budget large enough to converge, and a tolerance so that converged solves stop.
+TINY = dict(num_demos=4, traj_len=20, n_pre=1, horizon=4, gen_len=4, batch_size=4, dyn_hidden=(16, 16),
+            cost_hidden=(16, 16), policy_hidden=(16,), next_state_hidden=(16,), disc_hidden=8,
+            ilqr_iterations=40, bc_epochs=1, ns_epochs=1, gen_rollout="receding", cost_init_scale=1.0)
+
+
+@pytest.fixture(scope="module")
+def trained(pendulum_demo_file):
+    cfg, hp = config_lib.resolve("pendulum", "gan-mpc", "smoke", dict(TINY, lr=1e-3))
+    data = demo_data(demos.load("pendulum", pendulum_demo_file), cfg)
+    state = jax.jit(lambda k: init_state(k, make_models(cfg), hp, data))(jax.random.PRNGKey(0))
+    return cfg, hp, data, policy_of(state, hp)
+
+
+def _models(cfg, **changes):
+    return make_models(dataclasses.replace(cfg, **changes))
+
+
+def test_warm_started_decisions_reach_the_cold_solutions(trained):
+    cfg, _, data, policy = trained
+    obs = data.obs[0, :6]
+    runs = {}
+    for guess in ("bc", "warm"):
+        init, act = make_receding_actor(_models(cfg, mpc_guess=guess, ilqr_cost_tol=1e-6))
+
+        @jax.jit
+        def decide(carry, x, act=act):
+            return act(policy, carry, x)
+
+        carry, actions = init(), []
+        for x in obs:  # consecutive states of a demonstration: neighbouring problems
+            carry, a = decide(carry, x)
+            actions.append(a)
+        runs[guess] = (np.stack(actions), carry)
+    (a_cold, c_cold), (a_warm, c_warm) = runs["bc"], runs["warm"]
+    assert int(c_cold.steps) == int(c_warm.steps) == len(obs)
+    assert int(c_warm.iterations) >= len(obs) and bool(c_warm.started)
+    np.testing.assert_allclose(a_warm[0], a_cold[0], atol=1e-6)  # the first decision has no plan yet
+    np.testing.assert_allclose(a_warm, a_cold, atol=2e-2)  # the same local solutions
+    # The carry is the last plan shifted one stage (its last control repeated): the next warm start.
+    np.testing.assert_allclose(c_warm.us[-1], c_warm.us[-2], atol=1e-7)
+
+
+def test_generator_gradients_agree_with_and_without_warm_start(trained):
+    """The implicit gradient does not depend on the guess: at converged solutions they agree."""
+    cfg, _, data, policy = trained
+    grads = {}
+    for guess in ("bc", "warm"):
+        gen = make_generator(_models(cfg, mpc_guess=guess, ilqr_cost_tol=1e-7))
+
+        def loss(cost, gen=gen):
+            xs, _ = gen(policy._replace(cost=cost), data.obs[1, 0])
+            return jnp.sum(xs**2)
+
+        grads[guess] = jax.jit(jax.grad(loss))(policy.cost)
+    flat_c, flat_w = (np.concatenate([np.ravel(x) for x in jax.tree.leaves(grads[g])]) for g in ("bc", "warm"))
+    assert np.all(np.isfinite(flat_c)) and np.linalg.norm(flat_c) > 0
+    np.testing.assert_allclose(flat_w, flat_c, rtol=0.05, atol=0.05 * np.abs(flat_c).max())
+
+
+def test_flow_stage_cost_is_the_transition_residual(trained):
+    cfg, _, data, policy = trained
+    x = data.obs[0, 3]
+    # A stand-in residual (u - p, 0, 0): zero where the action makes the transition the demonstrator's.
+    def flow_fn(xx, uu, p):
+        return jnp.concatenate([uu - p, jnp.zeros(2)]), xx
+
+    cost = make_cost(CostConfig(3, 1, cfg.horizon, (8,), stage="flow"), flow_fn=flow_fn)
+    params = bind_cost_params(cost.init(jax.random.PRNGKey(1)), x, policy.obs_stats, action_weight=0.0,
+                              flow=jnp.array([0.3]))
+    terms = jax.jit(cost.terms)
+    assert float(terms(x, jnp.array([0.3]), jnp.int32(0), params).distance) == pytest.approx(0.0, abs=1e-12)
+    assert float(terms(x, jnp.array([0.5]), jnp.int32(0), params).distance) == pytest.approx(0.04, rel=1e-4)
+    assert float(terms(x, jnp.array([0.0]), jnp.int32(cfg.horizon), params).distance) == 0.0  # no terminal term
+    with pytest.raises(ValueError, match="flow_fn"):
+        make_cost(CostConfig(3, 1, cfg.horizon, (8,), stage="flow"))
+
+
+def test_flow_planner_solves_with_the_learned_models(trained):
+    cfg, _, data, policy = trained
+    res = jax.jit(make_planner(_models(cfg, stage_cost="flow")))(policy, data.obs[0, 3])
+    assert np.all(np.isfinite(np.asarray(res.us))) and np.all(np.abs(np.asarray(res.us)) <= 1.0)
+    assert float(res.cost) <= float(res.cost_init) + 1e-6
