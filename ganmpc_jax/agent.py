@@ -78,18 +78,27 @@ def _build_models(config: TrainConfig, env) -> Models:
     dynamics = make_dynamics(DynamicsConfig(n, m, config.dyn_hidden, config.activation))
     next_state = make_next_state(NextStateConfig(n, config.next_state_hidden))
 
+    policy = make_policy(PolicyConfig(n, m, config.policy_hidden))
+
     def flow_fn(x, u, params):
         """The imitator's predicted transition against the demonstrator's, in units of the
-        demonstrator's per-step change (``stage_cost="flow"``); ``params = (dyn, ns)``."""
-        dyn, ns = params
-        want = next_state.apply(ns, x)
-        return (dynamics.apply(dyn, x, u) - want) / ns.stats.delta.std, want
+        demonstrator's per-step change (``stage_cost="flow"``); ``params = (dyn, dyn_demo, bc)``.
+
+        The demonstrator's next state from ``x`` is the demonstrator-dynamics model (pre-trained on
+        its transitions, frozen) under the BC action: N_Psi's prediction made of two models fitted
+        to the demonstrations. Their errors largely cancel against the imitator's model, which was
+        fine-tuned from the same start, so the residual measures the difference in control effect
+        (BENCHMARKS.md: with N_Psi's own MLP the residual's error is as large as a holding torque's
+        effect, and the pendulum falls at the top)."""
+        dyn, dyn_demo, bc = params
+        want = dynamics.apply(dyn_demo, x, policy.apply(bc, x))
+        return (dynamics.apply(dyn, x, u) - want) / dyn_demo.stats.delta.std, want
 
     return Models(
         config=config,
         env=env,
         dynamics=dynamics,
-        policy=make_policy(PolicyConfig(n, m, config.policy_hidden)),
+        policy=policy,
         next_state=next_state,
         cost=make_cost(CostConfig(n, m, config.horizon, config.cost_hidden, config.activation,
                                   out_init_scale=float(config.cost_init_scale), stage=config.stage_cost),
@@ -109,6 +118,7 @@ class Policy(NamedTuple):
     obs_stats: NormStats
     gamma: jax.Array
     action_weight: jax.Array
+    dyn_demo: Any = None  # the pre-trained (demonstrator's) dynamics, for stage_cost="flow"
 
 
 # ------------------------------------------------------------------------------ the MPC
@@ -140,7 +150,7 @@ def make_planner(models: Models) -> Callable[..., Any]:
         goals = models.next_state.predict_horizon(policy.ns, obs, H)  # (H, n)
         target = jnp.concatenate([obs[None], goals], axis=0)  # (H+1, n)
         action_ref = jax.lax.stop_gradient(us_bc) if cfg.action_ref == "guess" else None
-        flow = jax.lax.stop_gradient((policy.dyn, policy.ns)) if cfg.stage_cost == "flow" else None
+        flow = jax.lax.stop_gradient((policy.dyn, policy.dyn_demo, policy.bc)) if cfg.stage_cost == "flow" else None
         cost_params = bind_cost_params(policy.cost, jax.lax.stop_gradient(target), policy.obs_stats,
                                        mask=mask, gamma=policy.gamma, action_weight=policy.action_weight,
                                        action_ref=action_ref, flow=flow)
@@ -245,6 +255,8 @@ def make_episode_chunks(models: Models):
             (env_state, carry), out = jax.lax.scan(step, (env_state, carry), None, length=steps)
             return EpisodeState(env_state, carry), out
 
+        if models.config.episode_batching == "map":  # one episode at a time: each solve exits on its own
+            return jax.lax.map(lambda a: episode(*a), (states.env, states.mpc))
         return jax.vmap(episode)(states.env, states.mpc)
 
     return start, advance

@@ -64,5 +64,11 @@ def restore(directory: str | pathlib.Path, like: Any, step: int | None = None) -
         with _manager(directory, create=False) as mngr:
             state = mngr.restore(int(step), args=ocp.args.StandardRestore(abstract))
     except Exception as e:  # orbax raises several types for unreadable or mismatched trees
-        raise CheckpointError(f"cannot restore checkpoint {step} from {directory}: {type(e).__name__}: {e}") from None
+        text = str(e)
+        if "Structure mismatch" in text or "not found in" in text:  # orbax appends the whole tree: keep the gist
+            text = text.split(" Expected identical structures.")[0] + (
+                " (the checkpoint's state has other fields than this version of ganmpc-jax writes: a run "
+                "from another version? Rerun it with this one.)")
+        raise CheckpointError(f"cannot restore checkpoint {step} from {directory}: {type(e).__name__}: "
+                              f"{text[:600]}") from None
     return int(step), state

@@ -108,7 +108,8 @@ def _parser() -> argparse.ArgumentParser:
     docs = {**_attribute_docs(TrainConfig), **_attribute_docs(HParams)}
     choices = {"activation": ["relu", "swish", "tanh"], "state_mask": ["partial"], "action_ref": ["zero", "guess"],
                "gen_rollout": ["receding", "plan"], "stage_cost": ["track", "flow"],
-               "mpc_guess": ["bc", "warm"], "ilqr_line_search": ["parallel", "backtracking", "auto"]}
+               "mpc_guess": ["bc", "warm"], "ilqr_line_search": ["parallel", "backtracking", "auto"],
+               "episode_batching": ["vmap", "map"]}
     zero_ok = {"n_pre", "n_dyn", "n_mpc", "bc_epochs", "ns_epochs", "disc_steps", "gen_steps"}
     for key in STATIC_KEYS:
         if key in ("task", "algo"):

@@ -21,10 +21,10 @@ import numpy as np
 from flax import struct
 
 from ganmpc_jax.settings import (ALGOS, HPARAM_KEYS, PRESETS, STATIC_KEYS, TASKS, HParamsSpec, TrainConfig,
-                                 paper_settings)
+                                 our_settings, paper_settings)
 
 __all__ = ["ALGOS", "HPARAM_KEYS", "PRESETS", "STATIC_KEYS", "TASKS", "HParams", "HParamsSpec", "TrainConfig",
-           "paper_settings", "resolve"]
+           "our_settings", "paper_settings", "resolve"]
 
 
 @struct.dataclass
@@ -57,7 +57,8 @@ class HParams(HParamsSpec):
 
 def resolve(task: str, algo: str = "gan-mpc", preset: str = "paper",
             overrides: Mapping[str, Any] | None = None) -> tuple[TrainConfig, HParams]:
-    """Paper defaults of ``task``, then ``preset``, then ``overrides`` (static or traced keys).
+    """Paper defaults of ``task``, then our measured per-task choices (``configs/<task>.json``'s
+    ``ours``), then ``preset``, then ``overrides`` (static or traced keys).
 
     Raises:
       ValueError: for an unknown preset or key, or a value out of range, naming it.
@@ -65,6 +66,7 @@ def resolve(task: str, algo: str = "gan-mpc", preset: str = "paper",
     if preset not in PRESETS:
         raise ValueError(f"preset must be one of {list(PRESETS)}, got {preset!r}")
     merged: dict[str, Any] = dict(paper_settings(task))
+    merged.update(our_settings(task))
     merged.update(PRESETS[preset])
     merged.update(overrides or {})
     unknown = set(merged) - set(STATIC_KEYS) - set(HPARAM_KEYS) - {"task", "algo"}

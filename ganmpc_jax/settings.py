@@ -58,23 +58,31 @@ class TrainConfig:
         paper's literal Glorot start). See ``CostConfig.out_init_scale``.
       action_ref: what the engineered action penalty measures actions against: ``zero``
         (``action_weight * |u|^2``, an effort penalty) or ``guess`` (``action_weight *
-        |u - u_BC|^2``, the departure from the BC initial guess at each stage).
+        |u - u_BC|^2``, the departure from the BC initial guess at each stage; with the ``track``
+        cost, 0.3 of it kept the MPC at its BC guess). Ours: ``guess``; ``zero`` with ``flow``.
       stage_cost: the engineered stage distance: ``track`` (the normalised distance of each planned
         state to N_Psi's predicted path from the current state, ``(H+1, n)`` targets) or ``flow``
         (at each planned state, the distance of the imitator's predicted next state to the one
-        N_Psi predicts the demonstrator would reach from there, in units of the demonstrator's
-        per-step change: an action is cheap when it makes the imitator's transition look like
-        the demonstrator's).
+        the demonstrator would reach from there, predicted by the pre-trained demonstrator dynamics
+        under the BC action, in units of the demonstrator's per-step change: an action is cheap
+        when it makes the imitator's transition look like the demonstrator's). Ours: ``track``
+        by default, ``flow`` for pendulum (its ``configs`` file's ``ours``; measured there, where
+        the BC-anchored ``track`` MPC stays at its BC guess: BENCHMARKS.md).
       mpc_guess: the initial control guess of each receding-horizon solve (env rollouts, the
         evaluation, receding generator rollouts, ``load_policy``): ``bc`` (the BC policy rolled out
         in the learned model, at every step: the paper's) or ``warm`` (the previous step's plan
-        shifted by one stage, its last control repeated; BC's at an episode's first step).
+        shifted by one stage, its last control repeated; BC's at an episode's first step). Ours:
+        ``warm``.
       ilqr_cost_tol: iLQR's convergence test on the relative decrease of the plan's cost per
         accepted step (``None``: the solver's default, 10 float32 epsilons, which in practice
-        spends the whole ``ilqr_iterations`` budget); a solve that converges stops early.
+        spends the whole ``ilqr_iterations`` budget); a solve that converges stops early. Ours: 1e-4.
       ilqr_line_search: iLQR's line search (``ganmpc_jax.mpc.ilqr``'s ``line_search_mode``):
         ``parallel`` (every step size at once), ``backtracking`` (one at a time, first acceptable:
-        cheaper on a CPU) or ``auto`` (backtracking on the CPU backend, parallel elsewhere).
+        cheaper on a CPU) or ``auto`` (ours: backtracking on the CPU backend, parallel elsewhere).
+      episode_batching: how the evaluation's episodes share the device: ``vmap`` (one batched
+        program: a converged iLQR solve then waits for the slowest of the batch) or ``map`` (one
+        episode after another, each solve stopping when it converges: faster on a CPU, where a
+        batch costs its size anyway, with ``ilqr_cost_tol`` set). Same results either way.
       gen_rollout: the generator's trajectories: ``receding`` (P-1 MPC solves, each applying
         its first action: Section 4) or ``plan`` (the first P states of one solve from the
         window's first state, as the authors' code does: P-1 times cheaper; needs P <= H + 1).
@@ -109,9 +117,10 @@ class TrainConfig:
     action_ref: str = "guess"
     gen_rollout: str = "plan"
     stage_cost: str = "track"
-    mpc_guess: str = "bc"
-    ilqr_cost_tol: float | None = None
-    ilqr_line_search: str = "parallel"
+    mpc_guess: str = "warm"
+    ilqr_cost_tol: float | None = 1e-4
+    ilqr_line_search: str = "auto"
+    episode_batching: str = "vmap"
 
     def __post_init__(self):
         if self.task not in TASKS:
@@ -121,7 +130,8 @@ class TrainConfig:
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
             if f.name in ("task", "algo", "activation", "state_mask", "cost_init_scale", "action_ref",
-                          "gen_rollout", "stage_cost", "mpc_guess", "ilqr_cost_tol", "ilqr_line_search"):
+                          "gen_rollout", "stage_cost", "mpc_guess", "ilqr_cost_tol", "ilqr_line_search",
+                          "episode_batching"):
                 continue
             vals = v if isinstance(v, tuple) else (v,)
             zero_ok = f.name in ("n_pre", "n_dyn", "n_mpc", "bc_epochs", "ns_epochs", "disc_steps", "gen_steps")
@@ -140,6 +150,8 @@ class TrainConfig:
             raise ValueError(f"gen_rollout must be 'receding' or 'plan', got {self.gen_rollout!r}")
         if self.gen_rollout == "plan" and self.gen_len > self.horizon + 1:
             raise ValueError(f"gen_rollout='plan' needs gen_len <= horizon + 1, got {self.gen_len} > {self.horizon + 1}")
+        if self.episode_batching not in ("vmap", "map"):
+            raise ValueError(f"episode_batching must be 'vmap' or 'map', got {self.episode_batching!r}")
         if self.ilqr_line_search not in ("parallel", "backtracking", "auto"):
             raise ValueError(f"ilqr_line_search must be 'parallel', 'backtracking' or 'auto', got {self.ilqr_line_search!r}")
         if self.mpc_guess not in ("bc", "warm"):
@@ -174,8 +186,9 @@ class HParamsSpec:
       r1: R1 penalty weight on real samples (ours: 1.0).
       polyak: share of the previous generator parameters kept after each update (the authors' 0.9).
       gamma: terminal cost weight (paper: 1).
-      action_weight: weight of the engineered action penalty (ours: 0.3, measured against the BC
-        guess, see ``TrainConfig.action_ref``).
+      action_weight: weight of the engineered action penalty (ours: 0.3 against the BC guess; 0.01,
+        an effort penalty, with the ``flow`` cost of pendulum's ``configs`` file; see
+        ``TrainConfig.action_ref``).
     """
 
     lr: float = 1e-3
@@ -201,10 +214,21 @@ PRESETS: dict[str, dict[str, Any]] = {
                   ns_epochs=2, disc_steps=5, gen_steps=2, eval_episodes=4, eval_len=50),
     # The paper read literally where it is silent or where our measured choices differ (see
     # BENCHMARKS.md, "Choices"): Glorot terminal cost, effort penalty, Algorithm 1's one step each
-    # at lr 1e-5, receding-horizon generator rollouts.
+    # at lr 1e-5, receding-horizon generator rollouts, N_Psi's path as the target, cold solves of
+    # the full iLQR budget with the parallel line search.
     "paper-literal": dict(lr=1e-5, disc_steps=1, gen_steps=1, gen_rollout="receding", action_ref="zero",
-                          action_weight=0.01, cost_init_scale=1.0),
+                          action_weight=0.01, cost_init_scale=1.0, stage_cost="track", mpc_guess="bc",
+                          ilqr_cost_tol=None, ilqr_line_search="parallel"),
 }
+
+
+def our_settings(task: str) -> dict[str, Any]:
+    """Our measured per-task choices (``configs/<task>.json``'s ``ours.settings``), applied after the
+    paper's settings and before a preset; empty where the library defaults are used."""
+    if task not in TASKS:
+        raise ValueError(f"task must be one of {list(TASKS)}, got {task!r}")
+    text = importlib.resources.files("ganmpc_jax.configs").joinpath(f"{task}.json").read_text()
+    return dict(json.loads(text).get("ours", {}).get("settings", {}))
 
 
 def paper_settings(task: str) -> dict[str, Any]:

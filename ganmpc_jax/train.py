@@ -82,13 +82,16 @@ class TrainState:
     """Everything a run carries from one iteration to the next.
 
     The replay set is a fixed-capacity buffer of ``R`` rollouts (``count`` of them filled), so
-    the state keeps one shape through the run.
+    the state keeps one shape through the run. ``dyn_demo`` is the dynamics model as pre-trained
+    on the demonstrator's transitions, kept frozen (a model of the demonstrator's body, which
+    ``stage_cost="flow"`` reads); ``dyn`` is the imitator's, fine-tuned every iteration.
     """
 
     key: jax.Array
     iteration: jax.Array
     dyn: Any
     dyn_opt: Any
+    dyn_demo: Any
     cost: Any
     cost_opt: Any
     disc: Any
@@ -103,7 +106,8 @@ class TrainState:
 
 def policy_of(state: TrainState, hparams: HParams) -> Policy:
     return Policy(state.dyn, state.cost, state.bc, state.ns, state.obs_stats,
-                  jnp.asarray(hparams.gamma, jnp.float32), jnp.asarray(hparams.action_weight, jnp.float32))
+                  jnp.asarray(hparams.gamma, jnp.float32), jnp.asarray(hparams.action_weight, jnp.float32),
+                  state.dyn_demo)
 
 
 # ------------------------------------------------------------------------- supervised fits
@@ -184,7 +188,7 @@ def init_state(key: jax.Array, models: Models, hparams: HParams, data: DemoData)
     gan_optim = losses.make_optimizer(hparams.lr, hparams.clip)
     R = cfg.n_mpc * cfg.k_rollouts
     return TrainState(
-        key=k_state, iteration=jnp.int32(0), dyn=dyn, dyn_opt=dyn_opt,
+        key=k_state, iteration=jnp.int32(0), dyn=dyn, dyn_opt=dyn_opt, dyn_demo=dyn,
         cost=cost, cost_opt=gan_optim.init(cost), disc=disc, disc_opt=gan_optim.init(disc),
         bc=bc, ns=ns, obs_stats=obs_stats,
         buffer_obs=jnp.zeros((R, cfg.traj_len + 1, n), jnp.float32),

@@ -95,3 +95,40 @@ def test_flow_planner_solves_with_the_learned_models(trained):
     res = jax.jit(make_planner(_models(cfg, stage_cost="flow")))(policy, data.obs[0, 3])
     assert np.all(np.isfinite(np.asarray(res.us))) and np.all(np.abs(np.asarray(res.us)) <= 1.0)
     assert float(res.cost) <= float(res.cost_init) + 1e-6
+
+
+def test_episodes_one_at_a_time_equal_the_vmapped_batch(trained):
+    """``episode_batching="map"`` (each solve exits on its own) gives the vmapped evaluation's episodes."""
+    cfg, _, _, policy = trained
+    from ganmpc_jax import envs
+    from ganmpc_jax.agent import make_episode_chunks
+
+    physics = envs.physics_params("pendulum", pole_mass=2.0)
+    out = {}
+    for batching in ("vmap", "map"):
+        start, advance = make_episode_chunks(_models(cfg, episode_batching=batching, mpc_guess="warm",
+                                                     ilqr_iterations=3, ilqr_cost_tol=1e-4))
+        run = jax.jit(lambda k, start=start, advance=advance: advance(policy, start(k, physics, 2), physics, 4))
+        states, (obs, actions, rewards) = run(jax.random.PRNGKey(3))
+        out[batching] = (np.asarray(obs), np.asarray(actions), np.asarray(states.mpc.iterations))
+    for a, b in zip(out["vmap"][:2], out["map"][:2]):
+        np.testing.assert_allclose(a, b, atol=1e-5)
+    # Batched and single arithmetic round differently, so a solve may stop one iteration apart.
+    assert np.all(np.abs(out["vmap"][2] - out["map"][2]) <= 1)
+
+
+def test_settings_layer_paper_then_ours_then_preset():
+    """configs/<task>.json: the paper's settings, then our measured per-task choices, then the preset."""
+    from ganmpc_jax.settings import HPARAM_KEYS, STATIC_KEYS, TASKS, our_settings, paper_settings
+
+    for task in TASKS:
+        assert set(our_settings(task)) <= set(STATIC_KEYS + HPARAM_KEYS)
+        assert set(paper_settings(task)) <= set(STATIC_KEYS + HPARAM_KEYS)
+    cfg, hp = config_lib.resolve("pendulum", "gan-mpc", "paper")
+    assert (cfg.stage_cost, cfg.action_ref, hp.action_weight) == ("flow", "zero", pytest.approx(0.01))
+    cfg, hp = config_lib.resolve("cartpole", "gan-mpc", "paper")
+    assert (cfg.stage_cost, cfg.action_ref, hp.action_weight) == ("track", "guess", pytest.approx(0.3))
+    lit, _ = config_lib.resolve("pendulum", "gan-mpc", "paper-literal")
+    assert (lit.stage_cost, lit.mpc_guess, lit.ilqr_cost_tol, lit.ilqr_line_search) == ("track", "bc", None, "parallel")
+    over, _ = config_lib.resolve("pendulum", "gan-mpc", "paper", {"stage_cost": "track"})
+    assert over.stage_cost == "track"
