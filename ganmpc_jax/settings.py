@@ -72,13 +72,15 @@ class TrainConfig:
         evaluation, receding generator rollouts, ``load_policy``): ``bc`` (the BC policy rolled out
         in the learned model, at every step: the paper's) or ``warm`` (the previous step's plan
         shifted by one stage, its last control repeated; BC's at an episode's first step). Ours:
-        ``warm``.
+        ``bc``: with ``warm`` and ``ilqr_cost_tol=1e-4`` in training and evaluation the cartpole
+        main job fell from 0.999 to 0.241 (BENCHMARKS.md); ``warm`` stays an option.
       ilqr_cost_tol: iLQR's convergence test on the relative decrease of the plan's cost per
         accepted step (``None``: the solver's default, 10 float32 epsilons, which in practice
-        spends the whole ``ilqr_iterations`` budget); a solve that converges stops early. Ours: 1e-4.
+        spends the whole ``ilqr_iterations`` budget); a solve that converges stops early. Ours: None.
       ilqr_line_search: iLQR's line search (``ganmpc_jax.mpc.ilqr``'s ``line_search_mode``):
         ``parallel`` (every step size at once), ``backtracking`` (one at a time, first acceptable:
-        cheaper on a CPU) or ``auto`` (ours: backtracking on the CPU backend, parallel elsewhere).
+        cheaper on a CPU) or ``auto`` (backtracking on the CPU backend, parallel elsewhere). Ours:
+        ``parallel``.
       episode_batching: how the evaluation's episodes share the device: ``vmap`` (one batched
         program: a converged iLQR solve then waits for the slowest of the batch) or ``map`` (one
         episode after another, each solve stopping when it converges: faster on a CPU, where a
@@ -117,9 +119,9 @@ class TrainConfig:
     action_ref: str = "guess"
     gen_rollout: str = "plan"
     stage_cost: str = "track"
-    mpc_guess: str = "warm"
-    ilqr_cost_tol: float | None = 1e-4
-    ilqr_line_search: str = "auto"
+    mpc_guess: str = "bc"
+    ilqr_cost_tol: float | None = None
+    ilqr_line_search: str = "parallel"
     episode_batching: str = "vmap"
 
     def __post_init__(self):
