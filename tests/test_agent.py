@@ -126,7 +126,9 @@ def test_settings_layer_paper_then_ours_then_preset():
         assert set(paper_settings(task)) <= set(STATIC_KEYS + HPARAM_KEYS)
     cfg, hp = config_lib.resolve("pendulum", "gan-mpc", "paper")
     assert (cfg.stage_cost, cfg.action_ref, hp.action_weight) == ("flow", "zero", pytest.approx(0.01))
-    cfg, hp = config_lib.resolve("cartpole", "gan-mpc", "paper")
+    cfg, hp = config_lib.resolve("cartpole", "gan-mpc", "paper")  # ours for cartpole: Algorithm 1 literally
+    assert (cfg.stage_cost, cfg.action_ref, cfg.disc_steps, hp.lr) == ("track", "zero", 1, pytest.approx(1e-5))
+    cfg, hp = config_lib.resolve("cheetah", "gan-mpc", "paper")  # no per-task choices: library defaults
     assert (cfg.stage_cost, cfg.action_ref, hp.action_weight) == ("track", "guess", pytest.approx(0.3))
     lit, _ = config_lib.resolve("pendulum", "gan-mpc", "paper-literal")
     assert (lit.stage_cost, lit.mpc_guess, lit.ilqr_cost_tol, lit.ilqr_line_search) == ("track", "bc", None, "parallel")
