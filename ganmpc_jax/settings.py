@@ -72,8 +72,8 @@ class TrainConfig:
         evaluation, receding generator rollouts, ``load_policy``): ``bc`` (the BC policy rolled out
         in the learned model, at every step: the paper's) or ``warm`` (the previous step's plan
         shifted by one stage, its last control repeated; BC's at an episode's first step). Ours:
-        ``bc``: with ``warm`` and ``ilqr_cost_tol=1e-4`` in training and evaluation the cartpole
-        main job fell from 0.999 to 0.241 (BENCHMARKS.md); ``warm`` stays an option.
+        ``bc``: a trained cartpole policy re-evaluated with ``warm`` and ``ilqr_cost_tol=1e-4``
+        scored 0.231 against 0.372 cold (BENCHMARKS.md); ``warm`` stays an option.
       ilqr_cost_tol: iLQR's convergence test on the relative decrease of the plan's cost per
         accepted step (``None``: the solver's default, 10 float32 epsilons, which in practice
         spends the whole ``ilqr_iterations`` budget); a solve that converges stops early. Ours: None.
