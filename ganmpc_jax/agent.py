@@ -129,13 +129,14 @@ def make_planner(models: Models) -> Callable[..., Any]:
     solve of one state.
 
     The initial control guess is ``us_guess`` where given and ``use_guess`` (a traced bool: a warm
-    start), else the BC policy rolled
-    out in the learned model (the paper sets ``a_t = pi_BC(s~_t)``). The targets over the horizon
-    are ``N_Psi`` applied repeatedly from the current state (the demonstrator's predicted path), so
-    the terminal target is where the demonstrator would be ``H`` steps on. With
-    ``stage_cost="flow"`` the stage distance instead compares each planned transition with N_Psi's
-    from the same planned state (see :mod:`ganmpc_jax.models.cost`). The BC plan is the action
-    penalty's reference (``action_ref="guess"``) whatever the initial guess.
+    start), else the BC policy rolled out in the learned model (the paper sets
+    ``a_t = pi_BC(s~_t)``). With ``stage_cost="track"`` the targets over the horizon are ``N_Psi``
+    applied repeatedly from the current state (the demonstrator's predicted path), so the terminal
+    target is where the demonstrator would be ``H`` steps on. With ``stage_cost="flow"`` there is
+    no target path: the stage distance compares each planned transition with the demonstrator's
+    from the same planned state (``flow_fn`` in :func:`make_models`; see
+    :mod:`ganmpc_jax.models.cost`). The BC plan is the action penalty's reference
+    (``action_ref="guess"``) whatever the initial guess.
     """
     cfg = models.config
     H = cfg.horizon
@@ -147,8 +148,11 @@ def make_planner(models: Models) -> Callable[..., Any]:
             return models.dynamics.apply(policy.dyn, x, u), u
 
         _, us_bc = jax.lax.scan(bc_step, obs, None, length=H)
-        goals = models.next_state.predict_horizon(policy.ns, obs, H)  # (H, n)
-        target = jnp.concatenate([obs[None], goals], axis=0)  # (H+1, n)
+        if cfg.stage_cost == "flow":  # the flow cost reads no target: skip N_Psi's H-step path
+            target = obs
+        else:
+            goals = models.next_state.predict_horizon(policy.ns, obs, H)  # (H, n)
+            target = jnp.concatenate([obs[None], goals], axis=0)  # (H+1, n)
         action_ref = jax.lax.stop_gradient(us_bc) if cfg.action_ref == "guess" else None
         flow = jax.lax.stop_gradient((policy.dyn, policy.dyn_demo, policy.bc)) if cfg.stage_cost == "flow" else None
         cost_params = bind_cost_params(policy.cost, jax.lax.stop_gradient(target), policy.obs_stats,
@@ -208,15 +212,6 @@ def make_receding_actor(models: Models):
         return new, step.action
 
     return init, act
-
-
-def make_actor(models: Models) -> Callable[[Policy, jax.Array], jax.Array]:
-    """``act(policy, obs) -> action (m,)``: one decision without a carry (a cold solve from the
-    BC guess, or BC's action for ``bc``); see :func:`make_receding_actor` for the warm start."""
-    if models.config.algo == "bc":
-        return lambda policy, obs: models.policy.apply(policy.bc, obs)
-    plan = make_planner(models)
-    return lambda policy, obs: plan(policy, obs).us[0]
 
 
 class EpisodeState(NamedTuple):

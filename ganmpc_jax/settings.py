@@ -83,8 +83,8 @@ class TrainConfig:
         ``parallel``.
       episode_batching: how the evaluation's episodes share the device: ``vmap`` (one batched
         program: a converged iLQR solve then waits for the slowest of the batch) or ``map`` (one
-        episode after another, each solve stopping when it converges: faster on a CPU, where a
-        batch costs its size anyway, with ``ilqr_cost_tol`` set). Same results either way.
+        episode after another, each solve stopping when it converges, with ``ilqr_cost_tol`` set;
+        a probe found it slower than ``vmap`` on a 2-core CPU). Same results either way.
       gen_rollout: the generator's trajectories: ``receding`` (P-1 MPC solves, each applying
         its first action: Section 4) or ``plan`` (the first P states of one solve from the
         window's first state, as the authors' code does: P-1 times cheaper; needs P <= H + 1).
@@ -224,18 +224,19 @@ PRESETS: dict[str, dict[str, Any]] = {
 }
 
 
+def _task_file(task: str) -> dict[str, Any]:
+    """The installed ``ganmpc_jax.configs/<task>.json``."""
+    if task not in TASKS:
+        raise ValueError(f"task must be one of {list(TASKS)}, got {task!r}")
+    return json.loads(importlib.resources.files("ganmpc_jax.configs").joinpath(f"{task}.json").read_text())
+
+
 def our_settings(task: str) -> dict[str, Any]:
     """Our measured per-task choices (``configs/<task>.json``'s ``ours.settings``), applied after the
     paper's settings and before a preset; empty where the library defaults are used."""
-    if task not in TASKS:
-        raise ValueError(f"task must be one of {list(TASKS)}, got {task!r}")
-    text = importlib.resources.files("ganmpc_jax.configs").joinpath(f"{task}.json").read_text()
-    return dict(json.loads(text).get("ours", {}).get("settings", {}))
+    return dict(_task_file(task).get("ours", {}).get("settings", {}))
 
 
 def paper_settings(task: str) -> dict[str, Any]:
     """The paper's settings of ``task`` as read from the installed ``ganmpc_jax.configs``."""
-    if task not in TASKS:
-        raise ValueError(f"task must be one of {list(TASKS)}, got {task!r}")
-    text = importlib.resources.files("ganmpc_jax.configs").joinpath(f"{task}.json").read_text()
-    return json.loads(text)["settings"]
+    return _task_file(task)["settings"]

@@ -159,8 +159,8 @@ class CostParams(NamedTuple):
       action_ref: ``(m,)`` or ``(T, m)`` reference ``r_t`` of the action penalty
         ``||u_t - r_t||^2``: zeros (a plain effort penalty) or the MPC's initial guess (a
         penalty on departing from the BC plan).
-      flow: what ``flow_fn`` reads (``stage="flow"``; e.g. the dynamics and N_Psi parameters,
-        gradients stopped), ``None`` otherwise.
+      flow: what ``flow_fn`` reads (``stage="flow"``; in the agent the imitator's and the
+        demonstrator's dynamics and the BC policy, gradients stopped), ``None`` otherwise.
     """
 
     learned: LearnedCostParams

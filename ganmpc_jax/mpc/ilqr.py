@@ -387,17 +387,16 @@ def _iterate(problem: _Problem, opts: _Options, x0, cp, dp, lo, hi, it: _Iterate
             return (i < len(opts.alphas)) & ~found & ~it.converged & ~at_optimum
 
         def body(c):
-            i, _, _, xs_b, us_b, cost_b, floor_b = c
+            i, _, floor_b, xs_b, us_b, cost_b = c
             xs_a, us_a, c_a = trial(alphas[i])
             good_a = is_good(alphas[i], c_a)
             floor_a = (i == 0) & floor_ok(c_a)
             keep = good_a | floor_a
             pick_b = lambda p, q: jnp.where(keep, p, q)  # noqa: E731
-            return (i + 1, good_a, floor_b | floor_a, pick_b(xs_a, xs_b), pick_b(us_a, us_b), pick_b(c_a, cost_b),
-                    floor_b | floor_a)
+            return (i + 1, good_a, floor_b | floor_a, pick_b(xs_a, xs_b), pick_b(us_a, us_b), pick_b(c_a, cost_b))
 
-        init = (jnp.int32(0), jnp.bool_(False), jnp.bool_(False), it.xs, it.us, it.cost, jnp.bool_(False))
-        _, any_good, at_floor, new_xs, new_us, new_cost, _ = jax.lax.while_loop(cond, body, init)
+        init = (jnp.int32(0), jnp.bool_(False), jnp.bool_(False), it.xs, it.us, it.cost)
+        _, any_good, at_floor, new_xs, new_us, new_cost = jax.lax.while_loop(cond, body, init)
     else:
         # Line search over all step sizes at once (free where the device is latency-bound).
         trial_xs, trial_us, trial_cost = jax.vmap(trial)(alphas)
