@@ -144,7 +144,8 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--variants", help="only these rows, by the paper's labels, e.g. P1,P3 or 'P3 C2.5 D1.5'")
     r.add_argument("--eval-episodes", type=int, help="evaluation episodes per seed (default: the preset's; paper 50)")
     r.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results"), help="default results/")
-    r.add_argument("--no-resume", action="store_true", help="rerun cells already in <out>/<table>.json")
+    r.add_argument("--no-resume", action="store_true", help="rerun cells already in <out>/<table>.json (without it, a cell recorded with other "
+                   "settings, e.g. before a default changed, is rerun and replaced; one with the same is skipped)")
 
     w = sub.add_parser("sweep", help="a grid of physics x hyperparameters x seeds as one vmapped run; a run "
                        "folder per point and summary.md")

@@ -135,11 +135,31 @@ def run_cell(cell: Cell, *, seeds: int, preset: str = "paper", overrides: dict |
         date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"))
 
 
-def _same_settings(rec: dict, cell: Cell, seeds: int, preset: str, overrides: dict) -> bool:
+def _cell_settings(cell: Cell, preset: str, overrides: dict) -> tuple[dict, dict]:
+    """The resolved ``(config, hparams)`` dicts a cell runs with, as its record stores them."""
+    over = dict(overrides or {})
+    algo = cell.algo
+    if algo == "gan-mpc-partial":
+        algo, over["state_mask"] = "gan-mpc", "partial"
+    cfg, hp = config_lib.resolve(cell.task, algo, preset, over)
+    return cfg.to_dict(), hp.to_dict()
+
+
+def _same_cell(rec: dict, cell: Cell, seeds: int, preset: str, overrides: dict) -> bool:
     as_json = lambda x: json.loads(json.dumps(x))  # noqa: E731  (tuples in overrides are lists on disk)
     return (rec.get("algo") == cell.algo and rec.get("variant") == as_json(dict(cell.physics))
             and rec.get("preset") == preset and len(rec.get("seeds", [])) == seeds
             and as_json(rec.get("overrides", {})) == as_json(overrides or {}))
+
+
+def _same_settings(rec: dict, cell: Cell, seeds: int, preset: str, overrides: dict,
+                   settings: tuple[dict, dict]) -> bool:
+    """The same cell run with the same resolved settings: a record made before a default or a
+    task's ``ours`` settings changed does not count, so resuming reruns it."""
+    as_json = lambda x: json.loads(json.dumps(x))  # noqa: E731
+    return (_same_cell(rec, cell, seeds, preset, overrides)
+            and as_json(rec.get("config")) == as_json(settings[0])
+            and as_json(rec.get("hparams")) == as_json(settings[1]))
 
 
 def reproduce(task: str, *, algos, seeds: int, out: pathlib.Path, preset: str = "paper",
@@ -147,20 +167,26 @@ def reproduce(task: str, *, algos, seeds: int, out: pathlib.Path, preset: str = 
               log: Callable[[str], None] = lambda s: None) -> list[dict]:
     """Runs every cell of ``task``'s table not yet in ``<out>/<task>.json``; returns all records.
 
-    ``demos`` (a :class:`ganmpc_jax.demos.Demos`) defaults to the task's shipped set."""
+    A cell counts as recorded only with the same resolved settings (``config`` and ``hparams``);
+    a stale record of it (made with other defaults) is rerun and replaced. ``demos`` (a
+    :class:`ganmpc_jax.demos.Demos`) defaults to the task's shipped set."""
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"{task}.json"
     records: list[dict] = json.loads(path.read_text()) if path.is_file() else []
     todo = cells(task, algos, variants)
     demos = demos if demos is not None else demos_lib.load(task)
+    over = overrides or {}
     for i, cell in enumerate(todo):
-        if resume and any(_same_settings(r, cell, seeds, preset, overrides or {}) for r in records):
+        settings = _cell_settings(cell, preset, over)
+        if resume and any(_same_settings(r, cell, seeds, preset, over, settings) for r in records):
             log(f"[{i + 1}/{len(todo)}] {cell.label} {cell.algo}: already recorded, skipped")
             continue
-        log(f"[{i + 1}/{len(todo)}] {cell.label} {cell.algo}: {seeds} seed(s) in one compiled call ...")
+        stale = resume and any(_same_cell(r, cell, seeds, preset, over) for r in records)
+        why = " (recorded with other settings: rerun)" if stale else ""
+        log(f"[{i + 1}/{len(todo)}] {cell.label} {cell.algo}: {seeds} seed(s) in one compiled call{why} ...")
         rec = run_cell(cell, seeds=seeds, preset=preset, overrides=overrides, demos=demos)
-        records = [r for r in records if not _same_settings(r, cell, seeds, preset, overrides or {})] + [rec]
+        records = [r for r in records if not _same_cell(r, cell, seeds, preset, over)] + [rec]
         tmp = path.with_name(path.name + ".tmp")
         tmp.write_text(json.dumps(records, indent=1))
         tmp.replace(path)

@@ -49,6 +49,15 @@ def test_a_tiny_table_records_resumes_and_renders(tmp_path):
     again = reproduce.reproduce("cartpole", algos=["bc"], seeds=2, out=tmp_path, preset="smoke", overrides=TINY,
                                 variants=rows, demos=d, log=logs.append)
     assert json.loads(json.dumps(again)) == json.loads(json.dumps(recs)) and sum("skipped" in s for s in logs) == 2  # resumed: nothing rerun
+    # A record made with other settings (here: an older default learning rate) is stale: rerun, replaced.
+    stale = json.loads((tmp_path / "cartpole.json").read_text())
+    stale[1]["hparams"]["lr_bc"] = 123.0
+    (tmp_path / "cartpole.json").write_text(json.dumps(stale))
+    third = reproduce.reproduce("cartpole", algos=["bc"], seeds=2, out=tmp_path, preset="smoke", overrides=TINY,
+                                variants=rows, demos=d, log=logs.append)
+    assert sum("other settings: rerun" in s for s in logs) == 1 and len(third) == 2
+    assert [r["label"] for r in third] == rows and third[1]["hparams"]["lr_bc"] == recs[1]["hparams"]["lr_bc"]
+    assert third[1]["seed_means"] == recs[1]["seed_means"]  # the same cell, rerun, gives the same numbers
     md = reproduce.write_markdown("cartpole", recs, tmp_path / "cartpole.md")
     assert "| P3 C2.5 D1.5 |" in md and "0.522" in md and "not run" in md  # paper BC there: 0.522
     reproduce.write_chart("cartpole", recs, tmp_path / "cartpole.png")
