@@ -79,11 +79,11 @@ def main(argv=None) -> int:
     elif demos_lib.default_path(args.task).is_file():
         d = demos_lib.load(args.task)
     else:
-        from ganmpc_jax import experts
+        from ganmpc_jax import recording
 
         env = envs.make(args.task)
-        arrays = experts.record(env, experts.feedback_policy(env), num_episodes=cfg.num_demos, seed=0,
-                                num_steps=max(cfg.traj_len, cfg.eval_len))
+        arrays = recording.record(env, recording.feedback_policy(env), num_episodes=cfg.num_demos, seed=0,
+                                  num_steps=max(cfg.traj_len, cfg.eval_len))
         path = demos_lib.save(pathlib.Path(tempfile.mkdtemp()) / f"{args.task}.npz", arrays,
                               dict(task=args.task, algorithm="fixed-feedback-policy (temporary)"))
         d = demos_lib.load(args.task, path)

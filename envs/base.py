@@ -18,8 +18,7 @@ import copy
 import dataclasses
 import functools
 import importlib.util
-import math
-import numbers
+import inspect
 import pathlib
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
@@ -31,6 +30,8 @@ import numpy as np
 from brax.envs.base import Env, State
 from flax import struct
 from mujoco import mjx
+
+from ganmpc_jax import settings
 
 __all__ = [
     "PhysicsParams",
@@ -74,10 +75,11 @@ class Task:
     Attributes:
       name: our task name, e.g. ``"cheetah"``.
       xml: the MJCF file name in ``dm_control/suite``.
-      multipliers: names of the multiplier keywords (default 1.0).
-      choices: names of the categorical keywords -> allowed values (the first is the default).
       edit: ``edit(model, **physics)`` edits a ``mujoco.MjModel`` in place (before ``mj_setConst``);
-        receives every keyword, validated.
+        receives every physics keyword, validated, as a keyword-only argument. The keywords and
+        their allowed values are declared in ``configs/<name>.json`` (``physics``; JAX-free, so the
+        CLI builds its flags from it): ``multipliers`` and ``choices`` read them, and building a
+        ``Task`` whose ``edit`` takes other keywords fails.
       probes: keyword settings, one per entry, that between them change every field any variant
         can change; used once to find the fields a `PhysicsParams` of this task holds.
       observation_layout: observation key -> ``(start, stop)`` in the flat observation, in
@@ -92,8 +94,6 @@ class Task:
 
     name: str
     xml: str
-    multipliers: tuple[str, ...]
-    choices: Mapping[str, tuple[Any, ...]]
     edit: Callable[..., None]
     probes: tuple[Mapping[str, Any], ...]
     observation_layout: Mapping[str, tuple[int, int]]
@@ -101,6 +101,23 @@ class Task:
     settle_steps: int
     refresh: Callable[[mjx.Model, mjx.Data], mjx.Data]
     observe: ObserveFn
+
+    def __post_init__(self) -> None:
+        declared = set(settings.physics_spec(self.name))
+        takes = {n for n, p in inspect.signature(self.edit).parameters.items() if p.kind is p.KEYWORD_ONLY}
+        if takes != declared:
+            raise ValueError(f"task {self.name!r}: edit takes physics keywords {sorted(takes)} but "
+                             f"configs/{self.name}.json declares {sorted(declared)}")
+
+    @property
+    def multipliers(self) -> tuple[str, ...]:
+        """Names of the multiplier keywords (default 1.0), as ``configs/<name>.json`` declares them."""
+        return tuple(k for k, v in settings.physics_spec(self.name).items() if v is None)
+
+    @property
+    def choices(self) -> dict[str, tuple[Any, ...]]:
+        """Categorical keywords -> allowed values (the first is the default)."""
+        return {k: v for k, v in settings.physics_spec(self.name).items() if v is not None}
 
     @property
     def keywords(self) -> tuple[str, ...]:
@@ -150,23 +167,9 @@ def load_model(xml: str) -> mujoco.MjModel:
 # Physics keywords and variants.
 
 
-def _check_multiplier(task: str, name: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ValueError(
-            f"{task} physics keyword {name} must be a real number (a finite positive multiplier of "
-            f"dm_control's default), got {value!r}"
-        )
-    value = float(value)
-    if not math.isfinite(value) or value <= 0.0:
-        raise ValueError(
-            f"{task} physics keyword {name} must be a finite positive multiplier of dm_control's "
-            f"default (> 0, not inf or nan), got {value!r}"
-        )
-    return value
-
-
 def validate_physics(task: Task, physics: Mapping[str, Any]) -> dict[str, Any]:
-    """Checks physics keywords and fills in defaults.
+    """Checks physics keywords and fills in defaults (:func:`ganmpc_jax.settings.check_physics`, the
+    one check, which the CLI uses too).
 
     Args:
       task: the task.
@@ -179,21 +182,7 @@ def validate_physics(task: Task, physics: Mapping[str, Any]) -> dict[str, Any]:
       ValueError: an unknown keyword, a multiplier that is not a finite positive number, or a
         categorical value not among those allowed; the message names the keyword and what is allowed.
     """
-    unknown = sorted(set(physics) - set(task.keywords))
-    if unknown:
-        raise ValueError(
-            f"unknown physics keyword(s) {', '.join(unknown)} for task {task.name!r}; "
-            f"allowed: {', '.join(task.keywords)}"
-        )
-    out: dict[str, Any] = {}
-    for name in task.multipliers:
-        out[name] = _check_multiplier(task.name, name, physics.get(name, 1.0))
-    for name, allowed in task.choices.items():
-        value = physics.get(name, allowed[0])
-        if not any(value is a or (isinstance(value, str) and value == a) for a in allowed):
-            raise ValueError(f"{task.name} physics keyword {name} must be one of {list(allowed)}, got {value!r}")
-        out[name] = value
-    return out
+    return settings.check_physics(task.name, physics)
 
 
 def edit_model(task: Task, model: mujoco.MjModel, **physics: Any) -> mujoco.MjModel:

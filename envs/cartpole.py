@@ -63,8 +63,6 @@ def _observe(m: mjx.Model, d: mjx.Data) -> tuple[jax.Array, jax.Array, dict[str,
 TASK = Task(
     name="cartpole",
     xml="cartpole.xml",
-    multipliers=("pole_mass", "cart_mass", "cart_size"),
-    choices={},
     edit=_edit,
     probes=({"pole_mass": 2.0}, {"cart_mass": 2.0}, {"cart_size": 2.0}),
     observation_layout={"position": (0, 3), "velocity": (3, 5)},

@@ -65,8 +65,6 @@ def _observe(m: mjx.Model, d: mjx.Data) -> tuple[jax.Array, jax.Array, dict[str,
 TASK = Task(
     name="cheetah",
     xml="cheetah.xml",
-    multipliers=("torso_mass",),
-    choices={"broken_ankle": (None, "front", "back")},
     edit=_edit,
     probes=({"torso_mass": 2.0}, {"broken_ankle": "front"}, {"broken_ankle": "back"}),
     observation_layout={"position": (0, 8), "velocity": (8, 17)},

@@ -46,8 +46,6 @@ def _observe(m: mjx.Model, d: mjx.Data) -> tuple[jax.Array, jax.Array, dict[str,
 TASK = Task(
     name="pendulum",
     xml="pendulum.xml",
-    multipliers=("pole_mass",),
-    choices={},
     edit=_edit,
     probes=({"pole_mass": 2.0},),
     observation_layout={"orientation": (0, 2), "velocity": (2, 3)},

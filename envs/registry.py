@@ -2,19 +2,19 @@
 
 from __future__ import annotations
 
+import importlib
 from typing import Any
 
-from ganmpc_jax.envs import base, cartpole, cheetah, pendulum
+from ganmpc_jax import settings
+from ganmpc_jax.envs import base
 from ganmpc_jax.envs.base import DmControlEnv, PhysicsParams, Task
 
 __all__ = ["TASKS", "REGISTRY", "get_task", "make", "physics_params", "physics_keywords"]
 
-REGISTRY: dict[str, Task] = {
-    "cartpole": cartpole.TASK,
-    "pendulum": pendulum.TASK,
-    "cheetah": cheetah.TASK,
-}
-TASKS: tuple[str, ...] = tuple(REGISTRY)
+# A task is one env module ``ganmpc_jax.envs.<task>`` (its ``TASK``) plus ``configs/<task>.json``;
+# the list of tasks is ``ganmpc_jax.settings.TASKS``.
+REGISTRY: dict[str, Task] = {t: importlib.import_module(f"ganmpc_jax.envs.{t}").TASK for t in settings.TASKS}
+TASKS: tuple[str, ...] = settings.TASKS
 
 
 def get_task(task: str) -> Task:

@@ -25,13 +25,17 @@ import pathlib
 import sys
 import time
 
-PHYSICS_FLAGS = {  # flag -> (keyword, type, tasks)
-    "pole_mass": (float, ("cartpole", "pendulum")),
-    "cart_mass": (float, ("cartpole",)),
-    "cart_size": (float, ("cartpole",)),
-    "torso_mass": (float, ("cheetah",)),
-    "broken_ankle": (str, ("cheetah",)),
-}
+
+def _physics_flags() -> dict[str, tuple[tuple | None, tuple[str, ...]]]:
+    """keyword -> (allowed values or None for a multiplier, the tasks that have it), from the tasks'
+    ``configs/<task>.json`` declarations (JAX-free)."""
+    from ganmpc_jax.settings import TASKS, physics_spec
+
+    flags: dict[str, tuple[tuple | None, tuple[str, ...]]] = {}
+    for task in TASKS:
+        for name, allowed in physics_spec(task).items():
+            flags[name] = (allowed, flags.get(name, (allowed, ()))[1] + (task,))
+    return flags
 
 
 class CliError(Exception):
@@ -44,14 +48,19 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _finite_positive(name):
+    """argparse type of a physics multiplier flag: a float that passes the one physics check."""
+    from ganmpc_jax.settings import check_multiplier
+
     def parse(text):
         try:
             v = float(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"--{name.replace('_', '-')} must be a number, got {text!r}")
-        if not math.isfinite(v) or v <= 0:
-            raise argparse.ArgumentTypeError(f"--{name.replace('_', '-')} must be a finite number > 0, got {text!r}")
-        return v
+        try:
+            return check_multiplier("the", name, v)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"--{name.replace('_', '-')} must be a finite number > 0 "
+                                             f"(a multiplier of dm_control's default), got {text!r}") from None
     return parse
 
 
@@ -74,7 +83,7 @@ def _attribute_docs(cls) -> dict[str, str]:
 
 def _parser() -> argparse.ArgumentParser:
     # The JAX-free settings only: --help and argument errors answer without importing JAX.
-    from ganmpc_jax.settings import ALGOS, HPARAM_KEYS, PRESETS, STATIC_KEYS, TASKS, TrainConfig
+    from ganmpc_jax.settings import ALGOS, CHOICES, HPARAM_KEYS, PRESETS, STATIC_KEYS, TASKS, TrainConfig
     from ganmpc_jax.settings import HParamsSpec as HParams
 
     p = _Parser(prog="ganmpc-jax", description="GAN-MPC in JAX (Burnwal et al., 2023).")
@@ -94,22 +103,20 @@ def _parser() -> argparse.ArgumentParser:
     t.add_argument("--demos", type=pathlib.Path, help="demonstration .npz (default: the shipped set of --task)")
     t.add_argument("--no-eval", action="store_true", help="skip the final evaluation")
     g = t.add_argument_group("imitator physics (multipliers of dm_control's defaults)")
-    for name, (typ, tasks) in PHYSICS_FLAGS.items():
+    for name, (allowed, tasks) in _physics_flags().items():
         flag = "--" + name.replace("_", "-")
-        if typ is str:
-            g.add_argument(flag, choices=["front", "back"], help=f"({', '.join(tasks)})")
+        if allowed is not None:
+            g.add_argument(flag, choices=[a for a in allowed if a is not None], help=f"({', '.join(tasks)})")
         else:
             g.add_argument(flag, type=_finite_positive(name), help=f"({', '.join(tasks)})")
     h = t.add_argument_group(
         "overrides of the configuration",
-        "Defaults are the paper's settings of --task (configs/<task>.json; Table A.4), else the "
-        "library default shown. Values in () are what is allowed.")
+        "Defaults are the paper's settings of --task (configs/<task>.json; Table A.4), then our "
+        "measured per-task choices (its 'ours'), then the preset, else the library default shown. "
+        "Values in () are what is allowed.")
     fields = {f.name: f for f in dataclasses.fields(TrainConfig)}
     docs = {**_attribute_docs(TrainConfig), **_attribute_docs(HParams)}
-    choices = {"activation": ["relu", "swish", "tanh"], "state_mask": ["partial"], "action_ref": ["zero", "guess"],
-               "gen_rollout": ["receding", "plan"], "stage_cost": ["track", "flow"],
-               "mpc_guess": ["bc", "warm"], "ilqr_line_search": ["parallel", "backtracking", "auto"],
-               "episode_batching": ["vmap", "map"]}
+    choices = {k: [a for a in v if a is not None] for k, v in CHOICES.items()}
     zero_ok = {"n_pre", "n_dyn", "n_mpc", "bc_epochs", "ns_epochs", "disc_steps", "gen_steps"}
     for key in STATIC_KEYS:
         if key in ("task", "algo"):
@@ -156,12 +163,12 @@ def _parser() -> argparse.ArgumentParser:
                    "seeds >= 100, apart from the tables' 0, 1, 2; evaluation seeds are 1_000_000 + seed)")
     w.add_argument("--preset", default="paper", choices=sorted(PRESETS))
     w.add_argument("--out", type=pathlib.Path, required=True)
-    for name, (typ, tasks) in PHYSICS_FLAGS.items():
+    for name, (_, tasks) in _physics_flags().items():
         w.add_argument("--" + name.replace("_", "-"), metavar="V1,V2,...",
                        help=f"comma-separated values ({', '.join(tasks)})")
     for key in HPARAM_KEYS:
         w.add_argument("--" + key.replace("_", "-"), metavar="V1,V2,...",
-                       help=f"comma-separated values (default {getattr(HParams(), key):g})")
+                       help=f"comma-separated values (default: the task's settings, else {getattr(HParams(), key):g})")
     w.add_argument("--set", metavar="KEY=VALUE,...", help="fixed static settings for the whole sweep, e.g. "
                    "eval_episodes=10,n_mpc=5,dyn_hidden=64/64 (these change the compiled program, so they cannot vary)")
 
@@ -267,12 +274,13 @@ def _versions() -> dict:
 
 def _physics_from_args(args) -> dict:
     physics = {}
-    for name, (_, tasks) in PHYSICS_FLAGS.items():
+    flags = _physics_flags()
+    for name, (_, tasks) in flags.items():
         v = getattr(args, name)
         if v is None:
             continue
         if args.task not in tasks:
-            allowed = [n for n, (_, ts) in PHYSICS_FLAGS.items() if args.task in ts]
+            allowed = [n for n, (_, ts) in flags.items() if args.task in ts]
             raise CliError(f"--{name.replace('_', '-')} does not apply to task {args.task}; "
                            f"its physics flags are {['--' + a.replace('_', '-') for a in allowed]}")
         physics[name] = v
@@ -488,7 +496,7 @@ def cmd_sweep(args) -> int:
             raise CliError(f"--{flag.replace('_', '-')}: no values given")
         return vals
 
-    physics = {name: values(name, text, _finite_positive(name) if PHYSICS_FLAGS[name][0] is float else str)
+    physics = {name: values(name, text, _finite_positive(name) if _physics_flags()[name][0] is None else str)
                for name, text in _physics_from_args(args).items()}  # the flags' task check, as train's
     hparams = {k: values(k, getattr(args, k), float) for k in HPARAM_KEYS if getattr(args, k) is not None}
     if args.seeds < 1:
@@ -614,7 +622,7 @@ def cmd_expert(args) -> int:
 def cmd_demos(args) -> int:
     import jax
 
-    from ganmpc_jax import demos as demos_lib, envs, experts
+    from ganmpc_jax import demos as demos_lib, envs, experts, recording
 
     if args.episodes < 1:
         raise CliError(f"--episodes must be >= 1, got {args.episodes}")
@@ -623,7 +631,7 @@ def cmd_demos(args) -> int:
         raise CliError(f"{args.expert} is an expert for {expert.task}, not {args.task}")
     env = envs.make(args.task)
     t0 = time.time()
-    arrays = experts.record(env, expert.policy(), num_episodes=args.episodes, seed=args.seed,
+    arrays = recording.record(env, expert.policy(), num_episodes=args.episodes, seed=args.seed,
                             action_repeat=expert.config["action_repeat"])
     meta = dict(task=args.task, physics={}, algorithm=expert.config["algo"], seed=args.seed,
                 expert_seed=expert.config["seed"], training_steps=expert.config["training_steps"],

@@ -20,11 +20,13 @@ import jax
 import numpy as np
 from flax import struct
 
-from ganmpc_jax.settings import (ALGOS, HPARAM_KEYS, PRESETS, STATIC_KEYS, TASKS, HParamsSpec, TrainConfig,
-                                 our_settings, paper_settings)
+from ganmpc_jax.settings import (ALGOS, CHOICES, HPARAM_KEYS, PRESETS, STATIC_KEYS, TASKS, HParamsSpec,
+                                 TrainConfig, check_physics, expert_settings, our_settings, paper_settings,
+                                 paper_table, physics_spec)
 
-__all__ = ["ALGOS", "HPARAM_KEYS", "PRESETS", "STATIC_KEYS", "TASKS", "HParams", "HParamsSpec", "TrainConfig",
-           "our_settings", "paper_settings", "resolve"]
+__all__ = ["ALGOS", "CHOICES", "HPARAM_KEYS", "PRESETS", "STATIC_KEYS", "TASKS", "HParams", "HParamsSpec",
+           "TrainConfig", "check_physics", "expert_settings", "our_settings", "paper_settings", "paper_table",
+           "physics_spec", "resolve"]
 
 
 @struct.dataclass

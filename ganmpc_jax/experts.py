@@ -1,9 +1,8 @@
 """Demonstrators: brax SAC (or PPO) on our MJX envs with default physics, saved with orbax.
 
-The paper's demonstrators are SAC agents. brax 0.14.2's agents call ``jax.device_put_replicated``,
-which jax 0.10 removed; :func:`brax_compat` restores it for the duration of a brax call only (drop it
-once brax publishes its fix). Training episodes start from fresh random initial states
-(:class:`FullResetWrapper`), not from brax's cached first state.
+The paper's demonstrators are SAC agents. brax is called through :mod:`ganmpc_jax.brax_compat` (a
+jax-0.10 shim and full-reset training episodes); demonstrations are recorded with
+:mod:`ganmpc_jax.recording`.
 
 An action repeat ``r`` means the policy picks an action every ``r`` control steps and holds it; the
 recorded demonstrations hold every control step (``metadata['action_repeat']`` says ``r``).
@@ -11,7 +10,6 @@ recorded demonstrations hold every control step (``metadata['action_repeat']`` s
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import functools
 import json
@@ -22,112 +20,16 @@ from typing import Any, Callable, Mapping
 import jax
 import jax.numpy as jnp
 import numpy as np
-from brax.envs.base import Wrapper
 
-from ganmpc_jax import envs
+from ganmpc_jax import envs, settings
+from ganmpc_jax.brax_compat import brax_compat, full_reset_wrap
 
-# Per-task training settings (see BENCHMARKS.md for the runs that reached each task's bar).
-# ``q_layer_norm``: layer normalisation in the Q networks (brax's ``q_network_layer_norm``; the policy
-# network is unchanged, so saved demonstrators load as before). Pendulum swing-up never appeared
-# without it in 3M steps (evaluation return 0-125); with it, 817.6 at 2.58M steps. Cartpole reached
-# its bar (994.9) without it; cheetah reached 803.8 with it at 3.37M steps.
-EXPERT_SETTINGS: dict[str, dict[str, Any]] = {
-    "cartpole": dict(algo="sac", num_timesteps=300_000, action_repeat=2, num_envs=64, batch_size=256,
-                     grad_updates_per_step=8, learning_rate=1e-3, discounting=0.99, hidden=(256, 256),
-                     q_layer_norm=False),
-    "pendulum": dict(algo="sac", num_timesteps=3_000_000, action_repeat=4, num_envs=64, batch_size=256,
-                     grad_updates_per_step=8, learning_rate=1e-3, discounting=0.99, hidden=(256, 256),
-                     q_layer_norm=True),
-    "cheetah": dict(algo="sac", num_timesteps=4_000_000, action_repeat=1, num_envs=64, batch_size=256,
-                    grad_updates_per_step=8, learning_rate=1e-3, discounting=0.99, hidden=(256, 256),
-                    q_layer_norm=True),
-}
+# Per-task training settings: ``configs/<task>.json``'s ``expert`` (its ``why`` says how each was found).
+EXPERT_SETTINGS: dict[str, dict[str, Any]] = {task: settings.expert_settings(task) for task in settings.TASKS}
 
 
 class _TimeLimit(Exception):
     """Raised from the progress callback to stop brax's training loop at ``time_limit``."""
-
-
-def _single_device_unpmap(v):
-    """brax's ``sac.train._unpmap`` returns shard views whose shardings differ from call to call,
-    so its evaluator recompiles at every evaluation (12 s for pendulum, 54 s for cheetah on a
-    2-core CPU instead of ~0.1 s and ~3 s); plain host-to-device copies compile once."""
-    return jax.tree.map(lambda x: jnp.asarray(np.asarray(x.addressable_shards[0].data).squeeze(0)), v)
-
-
-@contextlib.contextmanager
-def brax_compat():
-    """Provides ``jax.device_put_replicated`` (removed in jax 0.10) while brax trains, and an
-    ``_unpmap`` for brax's SAC that does not make its evaluator recompile (both restored after).
-
-    Only the replicate-onto-devices behaviour brax needs: each leaf gets a new leading axis, one
-    slice per device, sharded over those devices.
-    """
-    from brax.training.agents.sac import train as sac_train
-
-    saved_unpmap = sac_train._unpmap
-    sac_train._unpmap = _single_device_unpmap
-    had = hasattr(jax, "device_put_replicated")
-    if not had:
-        def device_put_replicated(x, devices):
-            devices = list(devices)
-            mesh = jax.sharding.Mesh(np.array(devices), ("d",))
-            sharding = jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec("d"))
-            return jax.tree.map(
-                lambda a: jax.device_put(jnp.stack([jnp.asarray(a)] * len(devices)), sharding), x)
-        jax.device_put_replicated = device_put_replicated
-    try:
-        yield
-    finally:
-        sac_train._unpmap = saved_unpmap
-        if not had:
-            del jax.device_put_replicated
-
-
-def _full_reset_wrap(env, episode_length: int = 1000, action_repeat: int = 1, randomization_fn=None):
-    """brax's training wrapper with full resets: a finished episode restarts from a fresh draw."""
-    from brax.envs.wrappers import training as bw
-
-    if randomization_fn is not None:
-        raise ValueError("domain randomisation is not used for demonstrators")
-    return FullResetWrapper(bw.EpisodeWrapper(bw.VmapWrapper(env), episode_length, action_repeat))
-
-
-class FullResetWrapper(Wrapper):
-    """Resets finished episodes from fresh random draws (one ``lax.cond`` on the whole batch).
-
-    brax's ``AutoResetWrapper`` restarts every episode from the state cached at the first reset;
-    a demonstrator trained that way sees one initial state per env slot. This draws new ones. Our
-    episodes have a fixed length, so the whole batch finishes together and the (costly, for the
-    cheetah's 200 settling steps) reset runs once per episode, not once per step.
-    """
-
-    def reset(self, rng: jax.Array):
-        state = self.env.reset(rng)
-        state.info["reset_key"] = jax.vmap(lambda k: jax.random.fold_in(k, 1))(rng)
-        return state
-
-    def step(self, state, action):
-        if "steps" in state.info:
-            steps = jnp.where(state.done, jnp.zeros_like(state.info["steps"]), state.info["steps"])
-            state.info.update(steps=steps)
-        state = state.replace(done=jnp.zeros_like(state.done))
-        state = self.env.step(state, action)
-
-        def do_reset(state):
-            keys = jax.vmap(lambda k: jax.random.split(k, 2))(state.info["reset_key"])
-            fresh = self.env.reset(keys[:, 1])
-            done = state.done.astype(bool)
-
-            def pick(a, b):
-                return jnp.where(jnp.reshape(done, done.shape + (1,) * (a.ndim - 1)), a, b)
-
-            info = dict(state.info)
-            info["reset_key"] = keys[:, 0]
-            return state.replace(pipeline_state=jax.tree.map(pick, fresh.pipeline_state, state.pipeline_state),
-                                 obs=pick(fresh.obs, state.obs), info=info)
-
-        return jax.lax.cond(jnp.any(state.done > 0), do_reset, lambda s: s, state)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -229,7 +131,7 @@ def train(task: str, *, seed: int = 0, progress_fn: Callable[[int, dict], None] 
                   num_eval_envs=16, learning_rate=float(s["learning_rate"]),
                   discounting=float(s["discounting"]), seed=seed, batch_size=int(s["batch_size"]),
                   num_evals=num_evals, normalize_observations=True, progress_fn=_progress,
-                  wrap_env_fn=_full_reset_wrap)
+                  wrap_env_fn=full_reset_wrap)
     stopped = False
     with brax_compat():
         if s["algo"] == "sac":
@@ -322,51 +224,3 @@ def load(directory: str | pathlib.Path) -> Expert:
     except Exception as e:
         raise ValueError(f"corrupt expert checkpoint at {directory / 'params'}: {e}") from None
     return Expert(config["task"], params, config)
-
-
-def record(env, policy: Callable[[jax.Array], jax.Array], *, num_episodes: int, seed: int,
-           action_repeat: int = 1, num_steps: int | None = None) -> dict[str, np.ndarray]:
-    """Rolls out ``policy`` from fresh initial states and records every control step.
-
-    Args:
-      env: a ``ganmpc_jax.envs`` env.
-      policy: ``obs (obs_dim,) -> action (act_dim,)``.
-      num_episodes: N, run as one vmapped batch.
-      seed: episode ``i`` starts from ``env.reset(jax.random.split(PRNGKey(seed), N)[i])``.
-      action_repeat: the policy acts every ``action_repeat`` steps and its action is held.
-      num_steps: T, default ``env.episode_length``.
-
-    Returns:
-      dict of NumPy arrays in the :mod:`ganmpc_jax.demos` layout.
-    """
-    T = env.episode_length if num_steps is None else num_steps
-
-    def episode(key):
-        state = env.reset(key)
-
-        def step(carry, t):
-            state, held = carry
-            action = jnp.where(t % action_repeat == 0, policy(state.obs), held)
-            nxt = env.step(state, action)
-            out = (state.obs, action, nxt.reward, state.pipeline_state.qpos, state.pipeline_state.qvel)
-            return (nxt, action), out
-
-        (last, _), (obs, act, rew, qpos, qvel) = jax.lax.scan(
-            step, (state, jnp.zeros(env.action_size)), jnp.arange(T))
-        cat = lambda xs, x: jnp.concatenate([xs, x[None]], axis=0)
-        return dict(obs=cat(obs, last.obs), actions=act, rewards=rew,
-                    qpos=cat(qpos, last.pipeline_state.qpos), qvel=cat(qvel, last.pipeline_state.qvel))
-
-    keys = jax.random.split(jax.random.PRNGKey(seed), num_episodes)
-    out = jax.jit(jax.vmap(episode))(keys)
-    return {k: np.asarray(v, np.float32) for k, v in out.items()}
-
-
-def feedback_policy(env) -> Callable[[jax.Array], jax.Array]:
-    """A fixed smooth feedback policy, ``tanh(sum(g * obs))``: a temporary stand-in demonstrator.
-
-    It is no expert (it earns little reward); it gives real transitions of the task for tests and
-    timings before trained demonstrators exist. Anything recorded with it says so in its metadata.
-    """
-    gain = jnp.linspace(0.5, 1.5, env.observation_size)
-    return lambda obs: jnp.tanh(jnp.sum(gain * obs) * jnp.ones(env.action_size))

@@ -22,7 +22,6 @@ from __future__ import annotations
 import dataclasses
 import datetime
 import importlib.metadata
-import importlib.resources
 import json
 import pathlib
 import time
@@ -43,8 +42,7 @@ ALGOS = ("bc", "l2-mpc-sa", "l2-mpc-s", "gan-mpc", "gan-mpc-partial")
 
 def table_rows(task: str) -> list[dict]:
     """``[{physics, paper: {algo: [mean, std]}}]`` of the task's paper table (configs/<task>.json)."""
-    text = importlib.resources.files("ganmpc_jax.configs").joinpath(f"{task}.json").read_text()
-    return json.loads(text)["table"]["rows"]
+    return config_lib.paper_table(task)
 
 
 def label(task: str, physics: dict) -> str:

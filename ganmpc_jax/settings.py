@@ -16,14 +16,29 @@ is our choice, explained beside it and in BENCHMARKS.md.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import importlib.resources
 import json
 import math
+import numbers
 from typing import Any, Mapping
 
 
 ALGOS = ("gan-mpc", "l2-mpc-sa", "l2-mpc-s", "bc")
-TASKS = ("cartpole", "pendulum", "cheetah")
+TASKS = ("cartpole", "pendulum", "cheetah")  # the one list: envs' registry and the CLI read it
+
+# The allowed values of every string setting of TrainConfig (None: the setting may be unset); read by
+# TrainConfig's checks and the CLI's ``choices``.
+CHOICES: dict[str, tuple[Any, ...]] = {
+    "activation": ("relu", "swish", "tanh"),
+    "state_mask": (None, "partial"),
+    "action_ref": ("guess", "zero"),
+    "gen_rollout": ("plan", "receding"),
+    "stage_cost": ("track", "flow"),
+    "mpc_guess": ("bc", "warm"),
+    "ilqr_line_search": ("parallel", "backtracking", "auto"),
+    "episode_batching": ("vmap", "map"),
+}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -129,11 +144,13 @@ class TrainConfig:
             raise ValueError(f"task must be one of {list(TASKS)}, got {self.task!r}")
         if self.algo not in ALGOS:
             raise ValueError(f"algo must be one of {list(ALGOS)}, got {self.algo!r}")
+        for name, allowed in CHOICES.items():
+            if getattr(self, name) not in allowed:
+                shown = ", ".join(repr(a) for a in allowed)
+                raise ValueError(f"{name} must be one of {shown}, got {getattr(self, name)!r}")
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
-            if f.name in ("task", "algo", "activation", "state_mask", "cost_init_scale", "action_ref",
-                          "gen_rollout", "stage_cost", "mpc_guess", "ilqr_cost_tol", "ilqr_line_search",
-                          "episode_batching"):
+            if f.name in ("task", "algo", "cost_init_scale", "ilqr_cost_tol") or f.name in CHOICES:
                 continue
             vals = v if isinstance(v, tuple) else (v,)
             zero_ok = f.name in ("n_pre", "n_dyn", "n_mpc", "bc_epochs", "ns_epochs", "disc_steps", "gen_steps")
@@ -144,29 +161,13 @@ class TrainConfig:
             raise ValueError(f"batch_size must be even (B/2 real + B/2 generated), got {self.batch_size}")
         if self.gen_len > self.traj_len:
             raise ValueError(f"gen_len ({self.gen_len}) must not exceed traj_len ({self.traj_len})")
-        if self.activation not in ("relu", "swish", "tanh"):
-            raise ValueError(f"activation must be relu, swish or tanh, got {self.activation!r}")
         if not (isinstance(self.cost_init_scale, (int, float)) and 0.0 < self.cost_init_scale <= 1.0):
             raise ValueError(f"cost_init_scale must lie in (0, 1], got {self.cost_init_scale!r}")
-        if self.gen_rollout not in ("receding", "plan"):
-            raise ValueError(f"gen_rollout must be 'receding' or 'plan', got {self.gen_rollout!r}")
         if self.gen_rollout == "plan" and self.gen_len > self.horizon + 1:
             raise ValueError(f"gen_rollout='plan' needs gen_len <= horizon + 1, got {self.gen_len} > {self.horizon + 1}")
-        if self.episode_batching not in ("vmap", "map"):
-            raise ValueError(f"episode_batching must be 'vmap' or 'map', got {self.episode_batching!r}")
-        if self.ilqr_line_search not in ("parallel", "backtracking", "auto"):
-            raise ValueError(f"ilqr_line_search must be 'parallel', 'backtracking' or 'auto', got {self.ilqr_line_search!r}")
-        if self.mpc_guess not in ("bc", "warm"):
-            raise ValueError(f"mpc_guess must be 'bc' or 'warm', got {self.mpc_guess!r}")
         if self.ilqr_cost_tol is not None and not (isinstance(self.ilqr_cost_tol, (int, float))
                                                    and 0.0 < self.ilqr_cost_tol <= 1.0):
             raise ValueError(f"ilqr_cost_tol must be None or lie in (0, 1], got {self.ilqr_cost_tol!r}")
-        if self.stage_cost not in ("track", "flow"):
-            raise ValueError(f"stage_cost must be 'track' or 'flow', got {self.stage_cost!r}")
-        if self.action_ref not in ("zero", "guess"):
-            raise ValueError(f"action_ref must be 'zero' or 'guess', got {self.action_ref!r}")
-        if self.state_mask not in (None, "partial"):
-            raise ValueError(f"state_mask must be None or 'partial', got {self.state_mask!r}")
         if self.state_mask == "partial" and self.task != "cheetah":
             raise ValueError("state_mask='partial' is the paper's cheetah setting; use it with task=cheetah")
 
@@ -224,11 +225,16 @@ PRESETS: dict[str, dict[str, Any]] = {
 }
 
 
+@functools.lru_cache(maxsize=None)
+def _task_text(task: str) -> str:
+    return importlib.resources.files("ganmpc_jax.configs").joinpath(f"{task}.json").read_text()
+
+
 def _task_file(task: str) -> dict[str, Any]:
-    """The installed ``ganmpc_jax.configs/<task>.json``."""
+    """The installed ``ganmpc_jax.configs/<task>.json`` (a fresh copy each call)."""
     if task not in TASKS:
         raise ValueError(f"task must be one of {list(TASKS)}, got {task!r}")
-    return json.loads(importlib.resources.files("ganmpc_jax.configs").joinpath(f"{task}.json").read_text())
+    return json.loads(_task_text(task))
 
 
 def our_settings(task: str) -> dict[str, Any]:
@@ -240,3 +246,71 @@ def our_settings(task: str) -> dict[str, Any]:
 def paper_settings(task: str) -> dict[str, Any]:
     """The paper's settings of ``task`` as read from the installed ``ganmpc_jax.configs``."""
     return _task_file(task)["settings"]
+
+
+# -- Physics keywords and demonstrator settings (configs/<task>.json's "physics" and "expert") ----
+
+def physics_spec(task: str) -> dict[str, tuple[Any, ...] | None]:
+    """The physics keywords of ``task``, in the file's order: ``None`` for a multiplier of
+    dm_control's default (finite, > 0, default 1), else the allowed values (the first the default).
+
+    ``configs/<task>.json`` declares them (JAX-free, so the CLI builds its flags from it); the env
+    module ``ganmpc_jax.envs.<task>`` implements them, and its ``edit`` must take exactly these
+    keywords (checked when the task is built)."""
+    return {k: (tuple(v["values"]) if "values" in v else None) for k, v in _task_file(task)["physics"].items()}
+
+
+def physics_doc(task: str, keyword: str) -> str:
+    """What a physics keyword changes, as ``configs/<task>.json`` says it."""
+    entry = _task_file(task)["physics"][keyword]
+    return entry.get("multiplier") or entry.get("doc", "")
+
+
+def check_multiplier(task: str, name: str, value: Any) -> float:
+    """A physics multiplier as a float; ``ValueError`` naming it unless a finite real number > 0."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ValueError(f"{task} physics keyword {name} must be a real number (a finite positive multiplier of "
+                         f"dm_control's default), got {value!r}")
+    value = float(value)
+    if not math.isfinite(value) or value <= 0.0:
+        raise ValueError(f"{task} physics keyword {name} must be a finite positive multiplier of dm_control's "
+                         f"default (> 0, not inf or nan), got {value!r}")
+    return value
+
+
+def check_physics(task: str, physics: Mapping[str, Any]) -> dict[str, Any]:
+    """The one check of physics keywords: every keyword of ``task`` -> its validated value, defaults
+    filled in.
+
+    Raises:
+      ValueError: an unknown task or keyword, a multiplier that is not a finite positive number, or
+        a categorical value not among those allowed; the message names it and what is allowed.
+    """
+    spec = physics_spec(task)
+    unknown = sorted(set(physics) - set(spec))
+    if unknown:
+        raise ValueError(f"unknown physics keyword(s) {', '.join(unknown)} for task {task!r}; "
+                         f"allowed: {', '.join(spec)}")
+    out: dict[str, Any] = {}
+    for name, allowed in spec.items():
+        if allowed is None:
+            out[name] = check_multiplier(task, name, physics.get(name, 1.0))
+            continue
+        value = physics.get(name, allowed[0])
+        if not any(value is a or (isinstance(value, str) and value == a) for a in allowed):
+            raise ValueError(f"{task} physics keyword {name} must be one of {list(allowed)}, got {value!r}")
+        out[name] = value
+    return out
+
+
+def paper_table(task: str) -> list[dict[str, Any]]:
+    """The paper's result table of ``task``: ``[{physics, paper: {algo: [mean, std]}}]``
+    (``configs/<task>.json``'s ``table``)."""
+    return _task_file(task)["table"]["rows"]
+
+
+def expert_settings(task: str) -> dict[str, Any]:
+    """The demonstrator's training settings of ``task`` (``configs/<task>.json``'s ``expert``)."""
+    s = dict(_task_file(task)["expert"]["settings"])
+    s["hidden"] = tuple(s["hidden"])
+    return s

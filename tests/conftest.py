@@ -25,10 +25,10 @@ def record_test_demos(path, task="pendulum", num_episodes=4, num_steps=40, seed=
 
     Tests of the training machinery need real transitions of the task, not a good demonstrator.
     """
-    from ganmpc_jax import demos, envs, experts
+    from ganmpc_jax import demos, envs, recording
 
     env = envs.make(task)
-    arrays = experts.record(env, experts.feedback_policy(env), num_episodes=num_episodes, seed=seed,
+    arrays = recording.record(env, recording.feedback_policy(env), num_episodes=num_episodes, seed=seed,
                             num_steps=num_steps)
     return demos.save(path, arrays, dict(task=task, physics={}, algorithm="fixed-feedback-test-policy", seed=seed))
 

@@ -168,6 +168,26 @@ def test_help_and_argument_errors_need_no_jax():
     assert "invalid choice: 'walker'" in proc.stderr
 
 
+def test_flags_and_their_allowed_values_come_from_one_declaration():
+    """The physics flags are the tasks' configs/<task>.json keywords; string settings' choices are
+    settings.CHOICES, which TrainConfig's check also reads."""
+    from ganmpc_jax import settings
+
+    parser = cli._parser()
+    train = next(a for a in parser._subparsers._actions if a.dest == "command").choices["train"]
+    by_dest = {a.dest: a for a in train._actions}
+    declared = {k for t in settings.TASKS for k in settings.physics_spec(t)}
+    assert declared == {"pole_mass", "cart_mass", "cart_size", "torso_mass", "broken_ankle"} <= set(by_dest)
+    assert by_dest["broken_ankle"].choices == ["front", "back"]
+    for key, allowed in settings.CHOICES.items():
+        assert by_dest[key].choices == [a for a in allowed if a is not None], key
+        with pytest.raises(ValueError, match=f"{key} must be one of"):
+            settings.TrainConfig(task="pendulum", **{key: "nope"})
+    assert settings.check_physics("cheetah", {"torso_mass": 2}) == {"torso_mass": 2.0, "broken_ankle": None}
+    with pytest.raises(ValueError, match="unknown physics keyword.*pole_mas.*allowed: pole_mass"):
+        settings.check_physics("pendulum", {"pole_mas": 2.0})
+
+
 @pytest.mark.slow
 def test_render_writes_a_video_of_the_policy_beside_the_demonstrator(run_dir, tmp_path, capsys):
     imageio = pytest.importorskip("imageio.v2")

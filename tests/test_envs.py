@@ -441,3 +441,18 @@ def test_cheetah_long_random_rollouts_stay_finite():
     leaves = jax.tree_util.tree_leaves(states)
     assert all(np.isfinite(np.asarray(x)).all() for x in leaves if jnp.issubdtype(x.dtype, jnp.floating))
     assert np.abs(np.asarray(states.pipeline_state.qpos[:, 0])).max() > 0.1  # it moved
+
+
+def test_a_task_whose_edit_disagrees_with_its_declared_physics_fails():
+    """The keywords live in configs/<task>.json; the env module's edit must take exactly those."""
+    import dataclasses
+
+    good = envs.get_task("pendulum")
+
+    def edit(model, *, pole_mass, pole_length):
+        del model, pole_mass, pole_length
+
+    with pytest.raises(ValueError, match=r"edit takes physics keywords \['pole_length', 'pole_mass'\].*declares \['pole_mass'\]"):
+        dataclasses.replace(good, edit=edit)
+    assert envs.get_task("cheetah").choices == {"broken_ankle": (None, "front", "back")}
+    assert envs.get_task("cartpole").multipliers == ("pole_mass", "cart_mass", "cart_size")

@@ -5,12 +5,12 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from ganmpc_jax import envs, experts
+from ganmpc_jax import brax_compat, envs, experts, recording
 
 
 def test_brax_compat_provides_device_put_replicated_only_inside():
     had = hasattr(jax, "device_put_replicated")
-    with experts.brax_compat():
+    with brax_compat.brax_compat():
         x = jax.device_put_replicated({"a": jnp.arange(3.0)}, jax.local_devices()[:1])
         assert x["a"].shape == (1, 3)
         np.testing.assert_array_equal(x["a"][0], np.arange(3.0))
@@ -19,7 +19,7 @@ def test_brax_compat_provides_device_put_replicated_only_inside():
 
 def test_full_reset_draws_new_initial_states():
     env = envs.make("pendulum")
-    wrapped = experts._full_reset_wrap(env, episode_length=3, action_repeat=1)
+    wrapped = brax_compat.full_reset_wrap(env, episode_length=3, action_repeat=1)
     state = jax.jit(wrapped.reset)(jax.random.split(jax.random.PRNGKey(0), 4))
     first = np.asarray(state.obs)
     step = jax.jit(wrapped.step)
@@ -49,7 +49,7 @@ def test_save_load_round_trip_and_record(tmp_path):
     back = experts.load(tmp_path / "e")
     obs = jnp.array([0.3, -0.9, 0.5])
     np.testing.assert_allclose(back.policy()(obs), expert.policy()(obs), rtol=1e-6)
-    arrays = experts.record(env, back.policy(), num_episodes=2, seed=0, action_repeat=2, num_steps=6)
+    arrays = recording.record(env, back.policy(), num_episodes=2, seed=0, action_repeat=2, num_steps=6)
     assert arrays["obs"].shape == (2, 7, 3) and arrays["actions"].shape == (2, 6, 1)
     # The action is held for action_repeat steps.
     np.testing.assert_array_equal(arrays["actions"][:, 0], arrays["actions"][:, 1])
