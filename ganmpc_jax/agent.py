@@ -4,7 +4,7 @@ Notation: ``n`` observation size, ``m`` action size, ``H`` the MPC horizon, ``P`
 rollout length.
 
 :func:`make_models` builds every static pure function of a :class:`~ganmpc_jax.config.TrainConfig`;
-a :class:`Policy` is the pytree of parameters the MPC reads. The planner solves iLQR over the
+a :class:`MPCParams` is the pytree of parameters the MPC reads. The planner solves iLQR over the
 learned dynamics with the parameterised cost; :func:`env_rollouts` drives the real MJX env with it
 (vmapped over episodes), :func:`make_generator` rolls it out in the learned model.
 """
@@ -108,7 +108,7 @@ def _build_models(config: TrainConfig, env) -> Models:
     )
 
 
-class Policy(NamedTuple):
+class MPCParams(NamedTuple):
     """What the MPC policy reads: the learned models and the cost's hyperparameters."""
 
     dyn: Any
@@ -142,7 +142,7 @@ def make_planner(models: Models) -> Callable[..., Any]:
     H = cfg.horizon
     mask = jnp.asarray(models.mask)
 
-    def plan(policy: Policy, obs: jax.Array, us_guess: jax.Array | None = None, use_guess=True):
+    def plan(policy: MPCParams, obs: jax.Array, us_guess: jax.Array | None = None, use_guess=True):
         def bc_step(x, _):
             u = models.policy.apply(policy.bc, x)
             return models.dynamics.apply(policy.dyn, x, u), u
@@ -198,7 +198,7 @@ def make_receding_actor(models: Models):
     def init() -> MPCCarry:
         return MPCCarry(jnp.zeros((H, m), jnp.float32), jnp.bool_(False), jnp.int32(0), jnp.int32(0))
 
-    def act(policy: Policy, carry: MPCCarry, obs: jax.Array):
+    def act(policy: MPCParams, carry: MPCCarry, obs: jax.Array):
         if cfg.algo == "bc":
             return carry._replace(steps=carry.steps + 1), models.policy.apply(policy.bc, obs)
         if cfg.mpc_guess == "warm":
@@ -257,7 +257,7 @@ def make_episode_chunks(models: Models):
     return start, advance
 
 
-def env_rollouts(models: Models, policy: Policy, physics, key: jax.Array, num: int, length: int):
+def env_rollouts(models: Models, policy: MPCParams, physics, key: jax.Array, num: int, length: int):
     """``num`` episodes of ``length`` steps in the real env with the policy (vmapped).
 
     Returns:
@@ -282,7 +282,7 @@ def make_generator(models: Models):
     init, act = make_receding_actor(models)
     P = models.config.gen_len
 
-    def generate(policy: Policy, x0: jax.Array):
+    def generate(policy: MPCParams, x0: jax.Array):
         if models.config.gen_rollout == "plan":  # one solve: the first P states iLQR plans from x0
             result = plan(policy, x0)
             return result.xs[:P], result.us[: P - 1]

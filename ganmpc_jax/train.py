@@ -36,7 +36,7 @@ import optax
 from flax import struct
 
 from ganmpc_jax import losses
-from ganmpc_jax.agent import Models, Policy, env_rollouts, make_episode_chunks, make_generator
+from ganmpc_jax.agent import Models, MPCParams, env_rollouts, make_episode_chunks, make_generator
 from ganmpc_jax.config import HParams, TrainConfig
 from ganmpc_jax.normalize import NormStats, fit_stats, fit_transition_stats
 
@@ -104,8 +104,8 @@ class TrainState:
     buffer_count: jax.Array
 
 
-def policy_of(state: TrainState, hparams: HParams) -> Policy:
-    return Policy(state.dyn, state.cost, state.bc, state.ns, state.obs_stats,
+def policy_of(state: TrainState, hparams: HParams) -> MPCParams:
+    return MPCParams(state.dyn, state.cost, state.bc, state.ns, state.obs_stats,
                   jnp.asarray(hparams.gamma, jnp.float32), jnp.asarray(hparams.action_weight, jnp.float32),
                   state.dyn_demo)
 
@@ -315,7 +315,7 @@ def train(key: jax.Array, models: Models, hparams: HParams, physics, data: DemoD
     return jax.lax.scan(step, state, None, length=models.config.n_mpc)
 
 
-def evaluate(key: jax.Array, models: Models, policy: Policy, physics, *, episodes: int, length: int):
+def evaluate(key: jax.Array, models: Models, policy: MPCParams, physics, *, episodes: int, length: int):
     """The paper's evaluation: ``episodes`` rollouts of ``length`` steps in the real env.
 
     Returns:
