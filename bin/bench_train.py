@@ -57,9 +57,9 @@ def main(argv=None) -> int:
     p.add_argument("--json", type=pathlib.Path, help="also write the figures here")
     args = p.parse_args(argv)
     if args.compile_cache:
-        jax.config.update("jax_compilation_cache_dir", str(args.compile_cache))
-        jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
-        jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
+        from ganmpc_jax.cli import use_compile_cache
+
+        use_compile_cache(args.compile_cache)
 
     from ganmpc_jax import config as config_lib, demos as demos_lib, envs
     from ganmpc_jax.agent import make_models

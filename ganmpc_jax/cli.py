@@ -233,12 +233,18 @@ def _enable_compile_cache(args) -> pathlib.Path | None:
     except OSError as e:
         raise CliError(f"--compile-cache {folder}: cannot create it ({e.strerror}); pass another folder or "
                        "--no-compile-cache") from None
+    use_compile_cache(folder)
+    return folder
+
+
+def use_compile_cache(folder: pathlib.Path) -> None:
+    """JAX's persistent compilation cache in ``folder``, every program cached (the CLI's and the
+    benchmarks' one setting of it)."""
     import jax
 
     jax.config.update("jax_compilation_cache_dir", str(folder))
     jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
     jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
-    return folder
 
 
 class _Progress:
