@@ -20,7 +20,7 @@ imitator. Prints one JSON line per measurement (and a summary), e.g.
     python bin/diagnose.py --task pendulum --physics pole_mass=3 --episodes 8
 
 ``--disc-probe RUN_DIR`` asks instead whether the GAN's data carry any signal: for a trained run it
-fits a FRESH discriminator (Adam, ``--probe-lr``, ``--probe-steps``) to tell demonstrator windows of
+fits a FRESH discriminator (Adam, ``--probe-lr``, ``--probe-steps``, R1 weight ``--probe-r1``) to tell demonstrator windows of
 P states from (a) the generator's windows in the learned model from the same first states, and (b)
 windows of the imitator's own episodes in the real env (the replay set), and reports the accuracy
 on held-out windows. Chance (0.5) on (a) means no discriminator can give the generator a gradient.
@@ -97,7 +97,7 @@ def _gain_evaluate(models, gain):
     return jax.jit(evaluate, static_argnums=(3, 4))
 
 
-def disc_probe(run_dir, lr, steps, seed=0):
+def disc_probe(run_dir, lr, steps, seed=0, r1=0.0):
     import optax
 
     from ganmpc_jax import losses
@@ -117,7 +117,7 @@ def disc_probe(run_dir, lr, steps, seed=0):
     r = jax.random.randint(k_buf, (2 * cfg.batch_size,), 0, count)
     t = jax.random.randint(jax.random.fold_in(k_buf, 1), (2 * cfg.batch_size,), 0, cfg.traj_len - P + 2)
     env_windows = jax.vmap(lambda i, j: jax.lax.dynamic_slice_in_dim(buf[i], j, P))(r, t)
-    out = {"run": str(run_dir), "checkpoint": step, "P": P, "lr": lr, "steps": steps}
+    out = {"run": str(run_dir), "checkpoint": step, "P": P, "lr": lr, "steps": steps, "r1": r1}
     half = cfg.batch_size
     for name, other in (("generator", fake), ("imitator_env", env_windows)):
         disc = models.discriminator.init(k_init, policy.obs_stats, jnp.asarray(models.mask))
@@ -129,17 +129,18 @@ def disc_probe(run_dir, lr, steps, seed=0):
         def fit(disc):
             def body(carry, _):
                 d, o = carry
-                g = jax.grad(lambda p: losses.discriminator_loss(p, batch, models.discriminator, 0.0)[0])(d)
+                g = jax.grad(lambda p: losses.discriminator_loss(p, batch, models.discriminator, r1)[0])(d)
                 u, o = opt.update(g, o, d)
                 return (optax.apply_updates(d, u), o), None
             return jax.lax.scan(body, (disc, opt.init(disc)), None, length=steps)[0][0]
 
         disc = fit(disc)
-        _, m_train = losses.discriminator_loss(disc, batch, models.discriminator, 0.0)
-        _, m_test = losses.discriminator_loss(disc, test, models.discriminator, 0.0)
+        _, m_train = losses.discriminator_loss(disc, batch, models.discriminator, r1)
+        _, m_test = losses.discriminator_loss(disc, test, models.discriminator, r1)
         gap = float(jnp.sqrt(jnp.mean(((batch.real - batch.fake)
                                        / policy.obs_stats.std) ** 2)))
         out[name] = dict(train_accuracy=float(m_train["disc_accuracy"]), test_accuracy=float(m_test["disc_accuracy"]),
+                         test_real_prob=float(m_test["disc_real_prob"]), test_fake_prob=float(m_test["disc_fake_prob"]),
                          normalised_rms_gap_to_real=gap)
     print(json.dumps(out), flush=True)
 
@@ -156,9 +157,10 @@ def main():
     p.add_argument("--disc-probe", metavar="RUN_DIR", help="probe a trained run's GAN data instead")
     p.add_argument("--probe-lr", type=float, default=1e-3)
     p.add_argument("--probe-steps", type=int, default=500)
+    p.add_argument("--probe-r1", type=float, default=0.0, help="R1 weight of the probe's discriminator (training: 1)")
     args = p.parse_args()
     if args.disc_probe:
-        return disc_probe(args.disc_probe, args.probe_lr, args.probe_steps)
+        return disc_probe(args.disc_probe, args.probe_lr, args.probe_steps, r1=args.probe_r1)
 
     overrides = {}
     for item in filter(None, args.set.split(",")):
