@@ -32,7 +32,7 @@ import numpy as np
 
 from ganmpc_jax import config as config_lib, demos as demos_lib, envs
 from ganmpc_jax.agent import make_models
-from ganmpc_jax.evaluate import eval_seed
+from ganmpc_jax.evaluate import eval_seed, relative_reward
 from ganmpc_jax.train import compiled_grid, demo_data
 
 __all__ = ["ALGOS", "Cell", "cells", "label", "run_cell", "reproduce", "write_markdown", "write_chart"]
@@ -119,7 +119,7 @@ def run_cell(cell: Cell, *, seeds: int, preset: str = "paper", overrides: dict |
     if not demo > 0:
         raise ValueError(f"the demonstrations' mean return over {cfg.eval_len} steps is {demo}: the relative "
                          "reward is undefined; use a longer eval_len or other demonstrations")
-    seed_means = returns.mean(axis=1) / demo
+    seed_means = np.asarray([relative_reward(r, demo)[0] for r in returns])
     return dict(
         variant=dict(cell.physics), label=cell.label, algo=cell.algo, observed=cell.observed,
         mean=float(seed_means.mean()), std=float(seed_means.std()), seed_means=seed_means.tolist(),
