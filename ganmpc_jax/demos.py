@@ -30,6 +30,7 @@ from ganmpc_jax.errors import DemoError  # noqa: F401  (re-exported: demos.DemoE
 
 import dataclasses
 import hashlib
+import importlib.resources
 import json
 import os
 import pathlib
@@ -39,7 +40,7 @@ import numpy as np
 
 FORMAT_VERSION = 1
 FIELDS = ("obs", "actions", "rewards", "qpos", "qvel")
-DATA_DIR = pathlib.Path(__file__).parent / "data"
+DATA_DIR = pathlib.Path(str(importlib.resources.files("ganmpc_jax.data")))  # the installed package data
 
 
 

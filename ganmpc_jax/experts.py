@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import importlib.resources
 import json
 import pathlib
 import time
@@ -180,7 +181,7 @@ def train(task: str, *, seed: int = 0, progress_fn: Callable[[int, dict], None] 
     return Expert(task, params, config), info
 
 
-SHIPPED_DIR = pathlib.Path(__file__).parent / "data" / "experts"
+SHIPPED_DIR = pathlib.Path(str(importlib.resources.files("ganmpc_jax.data"))) / "experts"
 
 
 def shipped_path(task: str) -> pathlib.Path:
