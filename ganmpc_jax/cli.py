@@ -103,12 +103,15 @@ def _parser() -> argparse.ArgumentParser:
     t.add_argument("--demos", type=pathlib.Path, help="demonstration .npz (default: the shipped set of --task)")
     t.add_argument("--no-eval", action="store_true", help="skip the final evaluation")
     g = t.add_argument_group("imitator physics (multipliers of dm_control's defaults)")
+    from ganmpc_jax.settings import physics_doc
+
     for name, (allowed, tasks) in _physics_flags().items():
         flag = "--" + name.replace("_", "-")
+        text = f"{physics_doc(tasks[0], name)} ({', '.join(tasks)})".replace("%", "%%")
         if allowed is not None:
-            g.add_argument(flag, choices=[a for a in allowed if a is not None], help=f"({', '.join(tasks)})")
+            g.add_argument(flag, choices=[a for a in allowed if a is not None], help=text)
         else:
-            g.add_argument(flag, type=_finite_positive(name), help=f"({', '.join(tasks)})")
+            g.add_argument(flag, type=_finite_positive(name), help=text)
     h = t.add_argument_group(
         "overrides of the configuration",
         "Defaults are the paper's settings of --task (configs/<task>.json; Table A.4), then our "
