@@ -194,11 +194,23 @@ def reproduce(task: str, *, algos, seeds: int, out: pathlib.Path, preset: str = 
     return records
 
 
+def _is_stale(rec: dict, task: str) -> bool:
+    """A record whose resolved settings differ from what its cell would run with today."""
+    try:
+        cell = next(c for c in cells(task, [rec["algo"]]) if c.label == rec["label"])
+        settings = _cell_settings(cell, rec.get("preset", "paper"), rec.get("overrides") or {})
+    except (StopIteration, ValueError, KeyError):
+        return True
+    return not _same_settings(rec, cell, len(rec.get("seeds", [])), rec.get("preset", "paper"),
+                              rec.get("overrides") or {}, settings)
+
+
 def write_markdown(task: str, records: list[dict], path: pathlib.Path) -> str:
     """``<table>.md``: per imitator and algorithm, ours (mean +- std over seeds) | paper's; a ``*``
-    marks a cell where ours is below the paper's mean."""
+    marks a cell where ours is below the paper's mean, ``(old settings)`` one recorded with settings
+    other than today's for that cell."""
     algos = [a for a in ALGOS if any(r["algo"] == a for r in records)]
-    rows = []
+    rows, stale = [], False
     for row in table_rows(task):
         lab = label(task, row["physics"])
         cells_ = []
@@ -210,6 +222,9 @@ def write_markdown(task: str, records: list[dict], path: pathlib.Path) -> str:
                 cells_.append(f"not run{ref}")
                 continue
             mark = "*" if paper and rec["mean"] < paper[0] else ""
+            if _is_stale(rec, task):
+                mark += " (old settings)"
+                stale = True
             cells_.append(f"{rec['mean']:.3f} +- {rec['std']:.3f}{mark}{ref}")
         rows.append(f"| {lab} | " + " | ".join(cells_) + " |")
     any_rec = records[0] if records else {}
@@ -217,6 +232,9 @@ def write_markdown(task: str, records: list[dict], path: pathlib.Path) -> str:
             f"{any_rec.get('episodes', '?')} evaluation episodes each) \\| the paper's\n\n"
             f"`*` ours below the paper's mean. Device {any_rec.get('device', '?')}, jax "
             f"{any_rec.get('versions', {}).get('jax', '?')}, preset {any_rec.get('preset', '?')}.\n\n")
+    if stale:
+        head += ("`(old settings)`: made with settings other than today's defaults for that cell (a default or "
+                 "the task's `ours` settings changed since); `ganmpc-jax reproduce` without `--no-resume` reruns it.\n\n")
     text = head + "| imitator | " + " | ".join(algos) + " |\n|---|" + "---|" * len(algos) + "\n" + "\n".join(rows) + "\n"
     pathlib.Path(path).write_text(text)
     return text
