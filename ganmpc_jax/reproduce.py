@@ -205,12 +205,23 @@ def _is_stale(rec: dict, task: str) -> bool:
                               rec.get("overrides") or {}, settings)
 
 
+def _devices_line(records: list[dict]) -> str:
+    """``Device cpu, jax 0.10.2``, or, for cells from several devices, each with its jax version
+    (the cells then carry their device in brackets)."""
+    seen = sorted({(r.get("device", "?"), r.get("versions", {}).get("jax", "?")) for r in records})
+    if len(seen) == 1:
+        return f"Device {seen[0][0]}, jax {seen[0][1]}"
+    return "Devices (per cell, in brackets): " + "; ".join(f"{d} with jax {v}" for d, v in seen)
+
+
 def write_markdown(task: str, records: list[dict], path: pathlib.Path) -> str:
     """``<table>.md``: per imitator and algorithm, ours (mean +- std over seeds) | paper's; a ``*``
     marks a cell where ours is below the paper's mean, ``(old settings)`` one recorded with settings
     other than today's for that cell."""
     algos = [a for a in ALGOS if any(r["algo"] == a for r in records)]
     rows, stale = [], False
+    devices = sorted({r.get("device", "?") for r in records})
+    tag = (lambda r: f" [{r.get('device', '?')}]") if len(devices) > 1 else (lambda r: "")
     for row in table_rows(task):
         lab = label(task, row["physics"])
         cells_ = []
@@ -225,13 +236,12 @@ def write_markdown(task: str, records: list[dict], path: pathlib.Path) -> str:
             if _is_stale(rec, task):
                 mark += " (old settings)"
                 stale = True
-            cells_.append(f"{rec['mean']:.3f} +- {rec['std']:.3f}{mark}{ref}")
+            cells_.append(f"{rec['mean']:.3f} +- {rec['std']:.3f}{mark}{tag(rec)}{ref}")
         rows.append(f"| {lab} | " + " | ".join(cells_) + " |")
     any_rec = records[0] if records else {}
     head = (f"# {task}: relative reward, ours (mean +- std over {len(any_rec.get('seeds', []))} training seeds, "
             f"{any_rec.get('episodes', '?')} evaluation episodes each) \\| the paper's\n\n"
-            f"`*` ours below the paper's mean. Device {any_rec.get('device', '?')}, jax "
-            f"{any_rec.get('versions', {}).get('jax', '?')}, preset {any_rec.get('preset', '?')}.\n\n")
+            f"`*` ours below the paper's mean. {_devices_line(records)}, preset {any_rec.get('preset', '?')}.\n\n")
     if stale:
         head += ("`(old settings)`: made with settings other than today's defaults for that cell (a default or "
                  "the task's `ours` settings changed since); `ganmpc-jax reproduce` without `--no-resume` reruns it.\n\n")
