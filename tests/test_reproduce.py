@@ -60,6 +60,11 @@ def test_a_tiny_table_records_resumes_and_renders(tmp_path):
     assert third[1]["seed_means"] == recs[1]["seed_means"]  # the same cell, rerun, gives the same numbers
     md = reproduce.write_markdown("cartpole", recs, tmp_path / "cartpole.md")
     assert "| P3 C2.5 D1.5 |" in md and "0.522" in md and "not run" in md  # paper BC there: 0.522
+    assert "(old settings)" not in md and "[" not in md.split("|---|")[1]
+    old = reproduce.write_markdown("cartpole", stale, tmp_path / "old.md")
+    assert old.count("(old settings)") == 2  # the marked cell and the legend
+    mixed = [dict(recs[0], device="NVIDIA H200"), recs[1]]
+    assert "[NVIDIA H200]" in reproduce.write_markdown("cartpole", mixed, tmp_path / "mixed.md")
     reproduce.write_chart("cartpole", recs, tmp_path / "cartpole.png")
     assert (tmp_path / "cartpole.png").read_bytes()[:4] == b"\x89PNG"
 
