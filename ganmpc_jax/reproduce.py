@@ -100,11 +100,7 @@ def _versions() -> dict:
 def run_cell(cell: Cell, *, seeds: int, preset: str = "paper", overrides: dict | None = None,
              demos=None) -> dict:
     """Trains and evaluates ``seeds`` imitators of one cell in one compiled, vmapped call."""
-    over = dict(overrides or {})
-    algo = cell.algo
-    if algo == "gan-mpc-partial":
-        algo, over["state_mask"] = "gan-mpc", "partial"
-    cfg, hp = config_lib.resolve(cell.task, algo, preset, over)
+    cfg, hp = _resolve(cell, preset, overrides)
     data = demo_data(demos if demos is not None else demos_lib.load(cell.task), cfg)
     models = make_models(cfg)
     physics = envs.physics_params(cell.task, **dict(cell.physics))
@@ -133,31 +129,39 @@ def run_cell(cell: Cell, *, seeds: int, preset: str = "paper", overrides: dict |
         date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"))
 
 
-def _cell_settings(cell: Cell, preset: str, overrides: dict) -> tuple[dict, dict]:
-    """The resolved ``(config, hparams)`` dicts a cell runs with, as its record stores them."""
+def _resolve(cell: Cell, preset: str, overrides: dict | None):
+    """``(TrainConfig, HParams)`` of a cell (``gan-mpc-partial`` is ``gan-mpc`` with the partial mask)."""
     over = dict(overrides or {})
     algo = cell.algo
     if algo == "gan-mpc-partial":
         algo, over["state_mask"] = "gan-mpc", "partial"
-    cfg, hp = config_lib.resolve(cell.task, algo, preset, over)
+    return config_lib.resolve(cell.task, algo, preset, over)
+
+
+def _cell_settings(cell: Cell, preset: str, overrides: dict) -> tuple[dict, dict]:
+    """The resolved ``(config, hparams)`` dicts a cell runs with, as its record stores them."""
+    cfg, hp = _resolve(cell, preset, overrides)
     return cfg.to_dict(), hp.to_dict()
 
 
+def _as_json(x):
+    """``x`` as it reads back from a record on disk (tuples become lists)."""
+    return json.loads(json.dumps(x))
+
+
 def _same_cell(rec: dict, cell: Cell, seeds: int, preset: str, overrides: dict) -> bool:
-    as_json = lambda x: json.loads(json.dumps(x))  # noqa: E731  (tuples in overrides are lists on disk)
-    return (rec.get("algo") == cell.algo and rec.get("variant") == as_json(dict(cell.physics))
+    return (rec.get("algo") == cell.algo and rec.get("variant") == _as_json(dict(cell.physics))
             and rec.get("preset") == preset and len(rec.get("seeds", [])) == seeds
-            and as_json(rec.get("overrides", {})) == as_json(overrides or {}))
+            and _as_json(rec.get("overrides", {})) == _as_json(overrides or {}))
 
 
 def _same_settings(rec: dict, cell: Cell, seeds: int, preset: str, overrides: dict,
                    settings: tuple[dict, dict]) -> bool:
     """The same cell run with the same resolved settings: a record made before a default or a
     task's ``ours`` settings changed does not count, so resuming reruns it."""
-    as_json = lambda x: json.loads(json.dumps(x))  # noqa: E731
     return (_same_cell(rec, cell, seeds, preset, overrides)
-            and as_json(rec.get("config")) == as_json(settings[0])
-            and as_json(rec.get("hparams")) == as_json(settings[1]))
+            and _as_json(rec.get("config")) == _as_json(settings[0])
+            and _as_json(rec.get("hparams")) == _as_json(settings[1]))
 
 
 def reproduce(task: str, *, algos, seeds: int, out: pathlib.Path, preset: str = "paper",
