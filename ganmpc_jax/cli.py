@@ -156,6 +156,9 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results"), help="default results/")
     r.add_argument("--no-resume", action="store_true", help="rerun cells already in <out>/<table>.json (without it, a cell recorded with other "
                    "settings, e.g. before a default changed, is rerun and replaced; one with the same is skipped)")
+    r.add_argument("--quiet", action="store_true", help="one line per cell instead of one per training iteration "
+                   "and evaluation tenth (the progress lines come from host callbacks, so without --quiet JAX "
+                   "does not write the cells' programs to the persistent compilation cache)")
 
     w = sub.add_parser("sweep", help="a grid of physics x hyperparameters x seeds as one vmapped run; a run "
                        "folder per point and summary.md")
@@ -327,11 +330,11 @@ def _evaluate(models, policy, physics_params, seed, episodes, length, demo_retur
     import numpy as np
 
     from ganmpc_jax import evaluate
-    from ganmpc_jax.train import compiled
+    from ganmpc_jax.train import compiled, eval_piece
 
     fns = compiled(models)
     episodes, length = int(episodes), int(length)
-    chunk = next(c for c in range(max(1, length // 10), length + 1) if length % c == 0)
+    chunk = eval_piece(length)
     t0 = time.time()
     states = fns.eval_start(jax.random.PRNGKey(seed), physics_params, episodes)
     advance = fns.eval_advance.lower(policy, states, physics_params, chunk).compile()  # compile apart
@@ -481,7 +484,8 @@ def cmd_reproduce(args) -> int:
     t0 = time.time()
     log = lambda s: print(f"[{time.time() - t0:7.1f}s] {s}", file=sys.stderr, flush=True)  # noqa: E731
     records = reproduce.reproduce(args.table, algos=algos, seeds=args.seeds, out=args.out, preset=args.preset,
-                                  overrides=overrides, variants=variants, resume=not args.no_resume, log=log)
+                                  overrides=overrides, variants=variants, resume=not args.no_resume, log=log,
+                                  quiet=args.quiet)
     text = reproduce.write_markdown(args.table, records, args.out / f"{args.table}.md")
     try:
         reproduce.write_chart(args.table, records, args.out / f"{args.table}.png")

@@ -11,7 +11,10 @@ where it stopped (``resume=True`` skips cells already recorded with the same set
     {variant, label, algo, observed ("full" | "partial"), mean, std (of the per-seed means),
      seed_means, returns, episode_std (mean over seeds of the per-episode std), seeds, episodes,
      length, demonstrator_return, paper: [mean, std] | null, preset, config, hparams, overrides,
-     metrics_last, wall_s, device, versions, date}
+     metrics_last, metrics (each per seed and iteration), wall_s, device, versions, date}
+
+With a ``log`` function, a cell reports from inside its compiled call: one line per training
+iteration (all seeds' means of a few metrics) and per tenth of the evaluation.
 
 ``write_markdown`` and ``write_chart`` turn the records into ``<table>.md`` (ours beside the
 paper's, marked where ours is below) and ``<table>.png``.
@@ -33,7 +36,7 @@ import numpy as np
 from ganmpc_jax import config as config_lib, demos as demos_lib, envs
 from ganmpc_jax.agent import make_models
 from ganmpc_jax.evaluate import eval_seed, relative_reward
-from ganmpc_jax.train import compiled_grid, demo_data
+from ganmpc_jax.train import compiled_grid, demo_data, listening
 
 __all__ = ["ALGOS", "Cell", "cells", "label", "run_cell", "reproduce", "write_markdown", "write_chart"]
 
@@ -97,9 +100,38 @@ def _versions() -> dict:
     return out
 
 
+class CellProgress:
+    """Turns a cell's progress events (:func:`ganmpc_jax.train.listening`), which arrive once per
+    seed, into one log line per training iteration and per evaluation piece, written when every
+    seed has reported it."""
+
+    SHOWN = ("rollout_return", "dyn_loss", "disc_accuracy", "gen_loss", "cost_alpha")
+
+    def __init__(self, name: str, seeds: int, iterations: int, log: Callable[[str], None]):
+        self.name, self.seeds, self.iterations, self.log = name, seeds, iterations, log
+        self.pending: dict[tuple, list] = {}
+        self.t0 = time.time()
+
+    def __call__(self, event: str, *values) -> None:
+        key = (event, int(values[0]))
+        got = self.pending.setdefault(key, [])
+        got.append(values)
+        if len(got) < self.seeds:
+            return
+        del self.pending[key]
+        el = time.time() - self.t0
+        if event == "iteration":
+            metrics = {k: float(np.mean([np.asarray(v[1][k]) for v in got])) for k in self.SHOWN if k in got[0][1]}
+            text = " ".join(f"{k} {v:.4g}" for k, v in metrics.items())
+            self.log(f"  {self.name}: iteration {key[1]}/{self.iterations} done at {el:.0f}s; seed means: {text}")
+        else:
+            self.log(f"  {self.name}: evaluation {key[1]}/{int(values[1])} steps at {el:.0f}s")
+
+
 def run_cell(cell: Cell, *, seeds: int, preset: str = "paper", overrides: dict | None = None,
-             demos=None) -> dict:
-    """Trains and evaluates ``seeds`` imitators of one cell in one compiled, vmapped call."""
+             demos=None, log: Callable[[str], None] | None = None) -> dict:
+    """Trains and evaluates ``seeds`` imitators of one cell in one compiled, vmapped call; with
+    ``log``, it reports each training iteration and evaluation piece (:class:`CellProgress`)."""
     cfg, hp = _resolve(cell, preset, overrides)
     data = demo_data(demos if demos is not None else demos_lib.load(cell.task), cfg)
     models = make_models(cfg)
@@ -108,7 +140,12 @@ def run_cell(cell: Cell, *, seeds: int, preset: str = "paper", overrides: dict |
     eval_keys = jax.numpy.stack([jax.random.PRNGKey(eval_seed(s)) for s in range(seeds)])
 
     t0 = time.time()
-    returns, metrics = compiled_grid(models)(train_keys, eval_keys, hp, physics, data)
+    if log is None:
+        returns, metrics = compiled_grid(models)(train_keys, eval_keys, hp, physics, data)
+    else:
+        with listening(CellProgress(f"{cell.label} {cell.algo}", seeds, cfg.n_mpc, log)):
+            returns, metrics = jax.block_until_ready(
+                compiled_grid(models, progress=True)(train_keys, eval_keys, hp, physics, data))
     returns = np.asarray(returns, np.float64)  # (seeds, episodes)
     wall = time.time() - t0
     demo = float(data.demo_return)
@@ -125,6 +162,7 @@ def run_cell(cell: Cell, *, seeds: int, preset: str = "paper", overrides: dict |
         config=cfg.to_dict(), hparams=hp.to_dict(),
         overrides=json.loads(json.dumps(overrides or {})),
         metrics_last={k: np.asarray(v)[:, -1].tolist() for k, v in metrics.items()},
+        metrics={k: np.asarray(v).tolist() for k, v in metrics.items()},
         wall_s=wall, device=str(jax.devices()[0].device_kind), versions=_versions(),
         date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"))
 
@@ -166,8 +204,11 @@ def _same_settings(rec: dict, cell: Cell, seeds: int, preset: str, overrides: di
 
 def reproduce(task: str, *, algos, seeds: int, out: pathlib.Path, preset: str = "paper",
               overrides: dict | None = None, variants=None, resume: bool = True, demos=None,
-              log: Callable[[str], None] = lambda s: None) -> list[dict]:
+              log: Callable[[str], None] = lambda s: None, quiet: bool = True) -> list[dict]:
     """Runs every cell of ``task``'s table not yet in ``<out>/<task>.json``; returns all records.
+
+    ``log`` gets a line per cell; unless ``quiet``, also the cell's per-iteration progress
+    (compiled with host callbacks, which JAX's persistent compilation cache does not keep).
 
     A cell counts as recorded only with the same resolved settings (``config`` and ``hparams``);
     a stale record of it (made with other defaults) is rerun and replaced. ``demos`` (a
@@ -187,7 +228,8 @@ def reproduce(task: str, *, algos, seeds: int, out: pathlib.Path, preset: str = 
         stale = resume and any(_same_cell(r, cell, seeds, preset, over) for r in records)
         why = " (recorded with other settings: rerun)" if stale else ""
         log(f"[{i + 1}/{len(todo)}] {cell.label} {cell.algo}: {seeds} seed(s) in one compiled call{why} ...")
-        rec = run_cell(cell, seeds=seeds, preset=preset, overrides=overrides, demos=demos)
+        rec = run_cell(cell, seeds=seeds, preset=preset, overrides=overrides, demos=demos,
+                       log=None if quiet else log)
         records = [r for r in records if not _same_cell(r, cell, seeds, preset, over)] + [rec]
         tmp = path.with_name(path.name + ".tmp")
         tmp.write_text(json.dumps(records, indent=1))

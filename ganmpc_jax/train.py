@@ -26,8 +26,9 @@ Choices the paper leaves open are written where they are made and collected in B
 
 from __future__ import annotations
 
+import contextlib
 import functools
-from typing import Any, Callable, NamedTuple
+from typing import Any, Callable, Iterator, NamedTuple
 
 import chex
 import jax
@@ -299,7 +300,8 @@ def train_step(state: TrainState, models: Models, hparams: HParams, physics, dat
     return state.replace(key=key, iteration=state.iteration + 1, cost=cost, cost_opt=cost_opt), metrics
 
 
-def train(key: jax.Array, models: Models, hparams: HParams, physics, data: DemoData):
+def train(key: jax.Array, models: Models, hparams: HParams, physics, data: DemoData, *,
+          progress: bool = False):
     """A whole run: :func:`init_state`, then ``n_mpc`` :func:`train_step` in a ``lax.scan``.
 
     ``models`` is static (close over it or mark it static under ``jit``); ``key``, ``hparams``,
@@ -307,45 +309,104 @@ def train(key: jax.Array, models: Models, hparams: HParams, physics, data: DemoD
 
         run = jax.jit(jax.vmap(lambda k: train(k, models, hparams, physics, data)))
 
+    With ``progress=True`` every iteration reports ``("iteration", iteration, metrics, key)`` to the
+    listeners of :func:`listening` (a host callback; see there).
+
     Returns:
       ``(state, metrics)`` with each metric stacked over iterations, ``(n_mpc,)``.
     """
     state = init_state(key, models, hparams, data)
-    step = lambda s, _: train_step(s, models, hparams, physics, data)  # noqa: E731
+
+    def step(s, _):
+        s, metrics = train_step(s, models, hparams, physics, data)
+        if progress:  # the key rides along so that a vmapped run reports once per batch element
+            jax.debug.callback(functools.partial(_emit, "iteration"), s.iteration, metrics, key)
+        return s, metrics
+
     return jax.lax.scan(step, state, None, length=models.config.n_mpc)
 
 
-def evaluate(key: jax.Array, models: Models, policy: MPCParams, physics, *, episodes: int, length: int):
+def evaluate(key: jax.Array, models: Models, policy: MPCParams, physics, *, episodes: int, length: int,
+             progress: bool = False):
     """The paper's evaluation: ``episodes`` rollouts of ``length`` steps in the real env.
+
+    With ``progress=True`` the episodes run in about ten pieces (a scan over pieces: the same
+    steps, the same returns), each reporting ``("evaluation", steps_done, length, key)`` to the
+    listeners of :func:`listening`.
 
     Returns:
       ``(episodes,)`` undiscounted returns.
     """
-    _, _, rewards = env_rollouts(models, policy, physics, key, episodes, length)
-    return rewards.sum(axis=1)
+    if not progress:
+        _, _, rewards = env_rollouts(models, policy, physics, key, episodes, length)
+        return rewards.sum(axis=1)
+    start, advance = make_episode_chunks(models)
+    piece = eval_piece(length)
+
+    def body(states, done):
+        states, (_, _, rewards) = advance(policy, states, physics, piece)
+        jax.debug.callback(functools.partial(_emit, "evaluation"), done + piece, length, key)
+        return states, rewards
+
+    _, rewards = jax.lax.scan(body, start(key, physics, episodes), jnp.arange(0, length, piece))
+    return jnp.moveaxis(rewards, 0, 1).reshape(episodes, length).sum(axis=1)  # (pieces, E, piece) -> (E,)
+
+
+def eval_piece(length: int) -> int:
+    """The steps per evaluation piece: the smallest divisor of ``length`` that is at least a tenth."""
+    return next(c for c in range(max(1, length // 10), length + 1) if length % c == 0)
 
 
 def train_and_evaluate(key: jax.Array, eval_key: jax.Array, models: Models, hparams: HParams, physics,
-                       data: DemoData):
+                       data: DemoData, *, progress: bool = False):
     """A whole run and the paper's evaluation of it: ``(returns (eval_episodes,), metrics)``.
 
     Pure; ``jax.vmap`` it over seeds, hyperparameters and physics for a grid of runs in one
-    compile (:func:`compiled_grid`).
+    compile (:func:`compiled_grid`). ``progress``: see :func:`train` and :func:`evaluate`.
     """
     cfg = models.config
-    state, metrics = train(key, models, hparams, physics, data)
+    state, metrics = train(key, models, hparams, physics, data, progress=progress)
     returns = evaluate(eval_key, models, policy_of(state, hparams), physics,
-                       episodes=cfg.eval_episodes, length=cfg.eval_len)
+                       episodes=cfg.eval_episodes, length=cfg.eval_len, progress=progress)
     return returns, metrics
 
 
+# -------------------------------------------------------------------------- progress events
+
+_LISTENERS: list[Callable[..., None]] = []
+
+
+def _emit(event: str, *values) -> None:
+    for fn in tuple(_LISTENERS):
+        fn(event, *values)
+
+
+@contextlib.contextmanager
+def listening(fn: Callable[..., None]) -> Iterator[None]:
+    """Within the block, ``fn(event, *values)`` receives the progress events of programs built with
+    ``progress=True``: ``("iteration", iteration, metrics, key)`` after each training iteration and
+    ``("evaluation", steps_done, length, key)`` after each evaluation piece (``key``: the run's
+    training or evaluation key), as arrays.
+
+    Under ``jax.vmap`` over keys each event arrives once per batch element (JAX unrolls the
+    callback over the mapped axis), in no fixed order across elements. The events come from host callbacks inside the
+    compiled program; JAX does not write such programs to its persistent compilation cache.
+    """
+    _LISTENERS.append(fn)
+    try:
+        yield
+    finally:
+        _LISTENERS.remove(fn)
+
+
 @functools.lru_cache(maxsize=16)
-def compiled_grid(models: Models, batched: tuple[bool, bool] = (False, False)):
+def compiled_grid(models: Models, batched: tuple[bool, bool] = (False, False), progress: bool = False):
     """``run(train_keys (G,), eval_keys (G,), hparams, physics, data) -> (returns (G, E), metrics)``:
     :func:`train_and_evaluate` vmapped over G runs, jitted once per configuration. ``batched`` says
-    whether ``hparams`` and ``physics`` carry the leading G axis (else they are shared)."""
+    whether ``hparams`` and ``physics`` carry the leading G axis (else they are shared);
+    ``progress`` whether the program reports to :func:`listening` (same results either way)."""
     axes = (0, 0, 0 if batched[0] else None, 0 if batched[1] else None, None)
-    fn = lambda k, ek, hp, ph, data: train_and_evaluate(k, ek, models, hp, ph, data)  # noqa: E731
+    fn = lambda k, ek, hp, ph, data: train_and_evaluate(k, ek, models, hp, ph, data, progress=progress)  # noqa: E731
     return jax.jit(jax.vmap(fn, in_axes=axes))
 
 

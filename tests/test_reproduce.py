@@ -53,11 +53,15 @@ def test_a_tiny_table_records_resumes_and_renders(tmp_path):
     stale = json.loads((tmp_path / "cartpole.json").read_text())
     stale[1]["hparams"]["lr_bc"] = 123.0
     (tmp_path / "cartpole.json").write_text(json.dumps(stale))
+    logs.clear()  # the rerun reports progress from inside its compiled call (host callbacks)
     third = reproduce.reproduce("cartpole", algos=["bc"], seeds=2, out=tmp_path, preset="smoke", overrides=TINY,
-                                variants=rows, demos=d, log=logs.append)
+                                variants=rows, demos=d, log=logs.append, quiet=False)
     assert sum("other settings: rerun" in s for s in logs) == 1 and len(third) == 2
     assert [r["label"] for r in third] == rows and third[1]["hparams"]["lr_bc"] == recs[1]["hparams"]["lr_bc"]
-    assert third[1]["seed_means"] == recs[1]["seed_means"]  # the same cell, rerun, gives the same numbers
+    assert third[1]["seed_means"] == recs[1]["seed_means"]  # the same cell, rerun with progress, same numbers
+    progress = [s for s in logs if s.startswith("  P3 C2.5 D1.5 bc:")]
+    assert [s.split(":")[1].split(" done")[0].split(" at")[0].strip() for s in progress] == (
+        ["iteration 1/1"] + [f"evaluation {k}/10 steps" for k in range(1, 11)])  # once each, not per seed
     md = reproduce.write_markdown("cartpole", recs, tmp_path / "cartpole.md")
     assert "| P3 C2.5 D1.5 |" in md and "0.522" in md and "not run" in md  # paper BC there: 0.522
     assert "(old settings)" not in md and "[" not in md.split("|---|")[1]
@@ -67,6 +71,20 @@ def test_a_tiny_table_records_resumes_and_renders(tmp_path):
     assert "[NVIDIA H200]" in reproduce.write_markdown("cartpole", mixed, tmp_path / "mixed.md")
     reproduce.write_chart("cartpole", recs, tmp_path / "cartpole.png")
     assert (tmp_path / "cartpole.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_cell_progress_waits_for_every_seed_and_averages():
+    lines = []
+    prog = reproduce.CellProgress("P3 gan-mpc", seeds=2, iterations=10, log=lines.append)
+    key = np.zeros(2, np.uint32)
+    prog("iteration", np.int32(1), {"rollout_return": np.float32(10.0), "cost_alpha": np.float32(0.5)}, key)
+    assert lines == []  # one seed of two: nothing yet
+    prog("evaluation", np.int32(100), np.int32(1000), key)
+    prog("iteration", np.int32(1), {"rollout_return": np.float32(30.0), "cost_alpha": np.float32(0.5)}, key)
+    assert len(lines) == 1 and "iteration 1/10" in lines[0] and "rollout_return 20 " in lines[0]
+    assert "cost_alpha 0.5" in lines[0] and "disc_accuracy" not in lines[0]
+    prog("evaluation", np.int32(100), np.int32(1000), key)
+    assert "evaluation 100/1000 steps" in lines[1]
 
 
 @pytest.mark.parametrize("argv, needle", [
