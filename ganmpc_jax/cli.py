@@ -175,6 +175,9 @@ def _parser() -> argparse.ArgumentParser:
     for key in HPARAM_KEYS:
         w.add_argument("--" + key.replace("_", "-"), metavar="V1,V2,...",
                        help=f"comma-separated values (default: the task's settings, else {getattr(HParams(), key):g})")
+    w.add_argument("--quiet", action="store_true", help="no line per training iteration and evaluation tenth "
+                   "(those come from host callbacks: without --quiet the program is not written to the persistent "
+                   "compilation cache)")
     w.add_argument("--set", metavar="KEY=VALUE,...", help="fixed static settings for the whole sweep, e.g. "
                    "eval_episodes=10,n_mpc=5,dyn_hidden=64/64 (these change the compiled program, so they cannot vary)")
 
@@ -541,7 +544,8 @@ def cmd_sweep(args) -> int:
     _writable_dir(args.out)
     t0 = time.time()
     log = lambda s: print(f"[{time.time() - t0:7.1f}s] {s}", file=sys.stderr, flush=True)  # noqa: E731
-    sweep.run_sweep(args.task, args.algo, points, args.out, preset=args.preset, overrides=overrides, log=log)
+    sweep.run_sweep(args.task, args.algo, points, args.out, preset=args.preset, overrides=overrides, log=log,
+                    quiet=args.quiet)
     print((args.out / "summary.md").read_text())
     return 0
 

@@ -23,7 +23,7 @@ import numpy as np
 from ganmpc_jax import config as config_lib, demos as demos_lib, envs
 from ganmpc_jax.agent import make_models
 from ganmpc_jax.evaluate import eval_seed, relative_reward
-from ganmpc_jax.train import compiled_grid, demo_data
+from ganmpc_jax.train import compiled_grid, demo_data, listening
 
 __all__ = ["grid", "run_sweep"]
 
@@ -47,8 +47,10 @@ def _name(point: dict) -> str:
 
 
 def run_sweep(task: str, algo: str, points: list[dict], out: pathlib.Path, *, preset: str = "paper",
-              overrides: dict | None = None, demos=None, log=lambda s: None) -> list[dict]:
+              overrides: dict | None = None, demos=None, log=lambda s: None, quiet: bool = True) -> list[dict]:
     """Trains and evaluates every grid point in one compiled, vmapped call; writes the folders.
+    Unless ``quiet``, ``log`` also gets a line per training iteration and evaluation tenth (means
+    over the grid points; :class:`ganmpc_jax.reproduce.CellProgress`).
 
     Returns:
       One record per point: its physics, hyperparameters, seed, returns, relative reward.
@@ -64,7 +66,14 @@ def run_sweep(task: str, algo: str, points: list[dict], out: pathlib.Path, *, pr
     eval_keys = jnp.stack([jax.random.PRNGKey(eval_seed(p["seed"])) for p in points])
     log(f"{len(points)} runs of {task} {algo} in one compiled call ...")
     t0 = time.time()
-    returns, metrics = compiled_grid(models, (True, True))(keys, eval_keys, hp, physics, data)
+    if quiet:
+        returns, metrics = compiled_grid(models, (True, True))(keys, eval_keys, hp, physics, data)
+    else:
+        from ganmpc_jax.reproduce import CellProgress
+
+        with listening(CellProgress("sweep", len(points), cfg.n_mpc, log)):
+            returns, metrics = jax.block_until_ready(
+                compiled_grid(models, (True, True), progress=True)(keys, eval_keys, hp, physics, data))
     returns = np.asarray(returns, np.float64)
     wall = time.time() - t0
     demo = float(data.demo_return)

@@ -28,7 +28,10 @@ def test_sweep_points_equal_runs_made_one_at_a_time(tmp_path):
 
     d = demos.load("cartpole", record_test_demos(tmp_path / "d" / "cartpole.npz", task="cartpole"))
     pts = sweep.grid({"pole_mass": [1.0, 3.0]}, {"lr_bc": [1e-4, 1e-2]}, seeds=1)
-    recs = sweep.run_sweep("cartpole", "bc", pts, tmp_path / "s", preset="smoke", overrides=TINY, demos=d)
+    logs = []  # with progress lines (host callbacks), compared below with a run without them
+    recs = sweep.run_sweep("cartpole", "bc", pts, tmp_path / "s", preset="smoke", overrides=TINY, demos=d,
+                           log=logs.append, quiet=False)
+    assert sum("sweep: iteration 1/" in s for s in logs) == 1 and sum("sweep: evaluation" in s for s in logs) == 10
     assert len(recs) == 4 and len({r["name"] for r in recs}) == 4
     assert len({round(r["mean"], 6) for r in recs}) > 1  # the grid points really differ
     # One point again, alone (unbatched hyperparameters and physics): the same returns.
