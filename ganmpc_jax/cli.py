@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import datetime
+import functools
 import json
 import math
 import os
@@ -26,6 +27,7 @@ import sys
 import time
 
 
+@functools.lru_cache(maxsize=1)
 def _physics_flags() -> dict[str, tuple[tuple | None, tuple[str, ...]]]:
     """keyword -> (allowed values or None for a multiplier, the tasks that have it), from the tasks'
     ``configs/<task>.json`` declarations (JAX-free)."""
@@ -57,7 +59,7 @@ def _finite_positive(name):
         except ValueError:
             raise argparse.ArgumentTypeError(f"--{name.replace('_', '-')} must be a number, got {text!r}")
         try:
-            return check_multiplier("the", name, v)
+            return check_multiplier("a", name, v)  # the task is not known yet: the range is the same for all
         except ValueError:
             raise argparse.ArgumentTypeError(f"--{name.replace('_', '-')} must be a finite number > 0 "
                                              f"(a multiplier of dm_control's default), got {text!r}") from None
