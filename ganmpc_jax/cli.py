@@ -158,6 +158,9 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results"), help="default results/")
     r.add_argument("--no-resume", action="store_true", help="rerun cells already in <out>/<table>.json (without it, a cell recorded with other "
                    "settings, e.g. before a default changed, is rerun and replaced; one with the same is skipped)")
+    r.add_argument("--set", metavar="KEY=VALUE,...", help="change settings for every cell (static settings or "
+                   "hyperparameters, e.g. action_ref=guess,action_weight=0.03), for an ablation table; the records "
+                   "keep them as 'overrides' and the markdown lists them")
     r.add_argument("--quiet", action="store_true", help="one line per cell instead of one per training iteration "
                    "and evaluation tenth (the progress lines come from host callbacks, so without --quiet JAX "
                    "does not write the cells' programs to the persistent compilation cache)")
@@ -467,6 +470,32 @@ def cmd_train(args) -> int:
     return 0
 
 
+def _parse_set(text: str | None, hparams: bool = False) -> dict:
+    """``--set KEY=VALUE,...``: static settings (tuples as ``64/64``), and with ``hparams`` also
+    :class:`HParams` fields (numbers); one CliError naming a bad key or value."""
+    from ganmpc_jax.settings import HPARAM_KEYS, STATIC_KEYS, TrainConfig
+
+    allowed = sorted(set(STATIC_KEYS) - {"task", "algo"}) + (sorted(HPARAM_KEYS) if hparams else [])
+    out: dict = {}
+    for item in filter(None, (text or "").split(",")):
+        key, _, value = item.partition("=")
+        if key not in allowed:
+            what = "setting" if hparams else "static setting"
+            raise CliError(f"--set: {key!r} is not a {what}; allowed: {allowed}")
+        try:
+            if key in HPARAM_KEYS:
+                out[key] = float(value)
+                if not math.isfinite(out[key]):
+                    raise ValueError
+                continue
+            default = getattr(TrainConfig(), key)
+            out[key] = (tuple(int(x) for x in value.split("/")) if isinstance(default, tuple) else
+                        type(default)(value) if default is not None else value)
+        except ValueError:
+            raise CliError(f"--set: bad value {value!r} for {key}") from None
+    return out
+
+
 def cmd_reproduce(args) -> int:
     from ganmpc_jax import reproduce
 
@@ -485,7 +514,12 @@ def cmd_reproduce(args) -> int:
     if variants and any(v not in known for v in variants):
         raise CliError(f"--variants: unknown {[v for v in variants if v not in known]}; the {args.table} table has {known}")
     _writable_dir(args.out)
-    overrides = {"eval_episodes": args.eval_episodes} if args.eval_episodes else {}
+    overrides = _parse_set(args.set, hparams=True)
+    if args.eval_episodes:
+        overrides["eval_episodes"] = args.eval_episodes
+    if overrides and args.out == pathlib.Path("results") and any(k != "eval_episodes" for k in overrides):
+        print("note: --set changes a cell's settings; its records are kept apart from the defaults' only by "
+              "their 'overrides' (consider another --out for an ablation)", file=sys.stderr)
     t0 = time.time()
     log = lambda s: print(f"[{time.time() - t0:7.1f}s] {s}", file=sys.stderr, flush=True)  # noqa: E731
     records = reproduce.reproduce(args.table, algos=algos, seeds=args.seeds, out=args.out, preset=args.preset,
@@ -503,7 +537,7 @@ def cmd_reproduce(args) -> int:
 
 def cmd_sweep(args) -> int:
     from ganmpc_jax import sweep
-    from ganmpc_jax.settings import HPARAM_KEYS, STATIC_KEYS, TrainConfig
+    from ganmpc_jax.settings import HPARAM_KEYS
 
     def values(flag, text, parse):
         try:
@@ -519,17 +553,7 @@ def cmd_sweep(args) -> int:
     hparams = {k: values(k, getattr(args, k), float) for k in HPARAM_KEYS if getattr(args, k) is not None}
     if args.seeds < 1:
         raise CliError(f"--seeds must be >= 1, got {args.seeds}")
-    overrides = {}
-    for item in filter(None, (args.set or "").split(",")):
-        key, _, text = item.partition("=")
-        if key not in STATIC_KEYS or key in ("task", "algo"):
-            raise CliError(f"--set: {key!r} is not a static setting; allowed: {sorted(set(STATIC_KEYS) - {'task', 'algo'})}")
-        default = getattr(TrainConfig(), key)
-        try:
-            overrides[key] = (tuple(int(x) for x in text.split("/")) if isinstance(default, tuple) else
-                              type(default)(text) if default is not None else text)
-        except ValueError:
-            raise CliError(f"--set: bad value {text!r} for {key}") from None
+    overrides = _parse_set(args.set)
     points = sweep.grid(physics, hparams, args.seeds, args.first_seed)
     from ganmpc_jax import config as cfg_lib, envs
 

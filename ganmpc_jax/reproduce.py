@@ -288,6 +288,10 @@ def write_markdown(task: str, records: list[dict], path: pathlib.Path) -> str:
     head = (f"# {task}: relative reward, ours (mean +- std over {len(any_rec.get('seeds', []))} training seeds, "
             f"{any_rec.get('episodes', '?')} evaluation episodes each) \\| the paper's\n\n"
             f"`*` ours below the paper's mean. {_devices_line(records)}, preset {any_rec.get('preset', '?')}.\n\n")
+    sets = sorted({json.dumps(r.get("overrides") or {}, sort_keys=True) for r in records} - {"{}"})
+    if sets:
+        head += ("Settings changed from the task's defaults (`--set` / `--eval-episodes`): "
+                 + "; ".join(", ".join(f"{k}={v}" for k, v in json.loads(x).items()) for x in sets) + ".\n\n")
     if stale:
         head += ("`(old settings)`: made with settings other than today's defaults for that cell (a default or "
                  "the task's `ours` settings changed since); `ganmpc-jax reproduce` without `--no-resume` reruns it.\n\n")

@@ -65,6 +65,7 @@ def test_a_tiny_table_records_resumes_and_renders(tmp_path):
     md = reproduce.write_markdown("cartpole", recs, tmp_path / "cartpole.md")
     assert "| P3 C2.5 D1.5 |" in md and "0.522" in md and "not run" in md  # paper BC there: 0.522
     assert "(old settings)" not in md and "[" not in md.split("|---|")[1]
+    assert "Settings changed from the task's defaults" in md and "ilqr_iterations=2" in md  # TINY's overrides
     old = reproduce.write_markdown("cartpole", stale, tmp_path / "old.md")
     assert old.count("(old settings)") == 2  # the marked cell and the legend
     mixed = [dict(recs[0], device="NVIDIA H200"), recs[1]]
@@ -91,6 +92,8 @@ def test_cell_progress_waits_for_every_seed_and_averages():
     (["reproduce", "--table", "pendulum", "--algos", "bc,nope"], "--algos"),
     (["reproduce", "--table", "pendulum", "--variants", "P9"], "--variants"),
     (["reproduce", "--table", "pendulum", "--seeds", "0"], "--seeds"),
+    (["reproduce", "--table", "pendulum", "--set", "nope=1"], "--set"),
+    (["reproduce", "--table", "pendulum", "--set", "action_weight=nan"], "--set"),
 ])
 def test_reproduce_bad_input_is_one_line(argv, needle, capsys, tmp_path):
     assert cli.main(argv + ["--out", str(tmp_path / "r")]) == 2
