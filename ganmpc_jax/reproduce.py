@@ -128,6 +128,15 @@ class CellProgress:
             self.log(f"  {self.name}: evaluation {key[1]}/{int(values[1])} steps at {el:.0f}s")
 
 
+def run_grid(models, batched: tuple[bool, bool], progress: CellProgress | None, *args):
+    """``compiled_grid(models, batched)(*args)``; with a ``progress`` listener, the program built
+    with progress events, run until done while it listens (cells and sweeps share this)."""
+    if progress is None:
+        return compiled_grid(models, batched)(*args)
+    with listening(progress):
+        return jax.block_until_ready(compiled_grid(models, batched, progress=True)(*args))
+
+
 def run_cell(cell: Cell, *, seeds: int, preset: str = "paper", overrides: dict | None = None,
              demos=None, log: Callable[[str], None] | None = None) -> dict:
     """Trains and evaluates ``seeds`` imitators of one cell in one compiled, vmapped call; with
@@ -140,12 +149,8 @@ def run_cell(cell: Cell, *, seeds: int, preset: str = "paper", overrides: dict |
     eval_keys = jax.numpy.stack([jax.random.PRNGKey(eval_seed(s)) for s in range(seeds)])
 
     t0 = time.time()
-    if log is None:
-        returns, metrics = compiled_grid(models)(train_keys, eval_keys, hp, physics, data)
-    else:
-        with listening(CellProgress(f"{cell.label} {cell.algo}", seeds, cfg.n_mpc, log)):
-            returns, metrics = jax.block_until_ready(
-                compiled_grid(models, progress=True)(train_keys, eval_keys, hp, physics, data))
+    progress = None if log is None else CellProgress(f"{cell.label} {cell.algo}", seeds, cfg.n_mpc, log)
+    returns, metrics = run_grid(models, (False, False), progress, train_keys, eval_keys, hp, physics, data)
     returns = np.asarray(returns, np.float64)  # (seeds, episodes)
     wall = time.time() - t0
     demo = float(data.demo_return)

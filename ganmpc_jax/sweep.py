@@ -23,7 +23,8 @@ import numpy as np
 from ganmpc_jax import config as config_lib, demos as demos_lib, envs
 from ganmpc_jax.agent import make_models
 from ganmpc_jax.evaluate import eval_seed, relative_reward
-from ganmpc_jax.train import compiled_grid, demo_data, listening
+from ganmpc_jax.reproduce import CellProgress, run_grid
+from ganmpc_jax.train import demo_data
 
 __all__ = ["grid", "run_sweep"]
 
@@ -66,14 +67,8 @@ def run_sweep(task: str, algo: str, points: list[dict], out: pathlib.Path, *, pr
     eval_keys = jnp.stack([jax.random.PRNGKey(eval_seed(p["seed"])) for p in points])
     log(f"{len(points)} runs of {task} {algo} in one compiled call ...")
     t0 = time.time()
-    if quiet:
-        returns, metrics = compiled_grid(models, (True, True))(keys, eval_keys, hp, physics, data)
-    else:
-        from ganmpc_jax.reproduce import CellProgress
-
-        with listening(CellProgress("sweep", len(points), cfg.n_mpc, log)):
-            returns, metrics = jax.block_until_ready(
-                compiled_grid(models, (True, True), progress=True)(keys, eval_keys, hp, physics, data))
+    progress = None if quiet else CellProgress("sweep", len(points), cfg.n_mpc, log)
+    returns, metrics = run_grid(models, (True, True), progress, keys, eval_keys, hp, physics, data)
     returns = np.asarray(returns, np.float64)
     wall = time.time() - t0
     demo = float(data.demo_return)
