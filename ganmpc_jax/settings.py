@@ -257,7 +257,13 @@ def physics_spec(task: str) -> dict[str, tuple[Any, ...] | None]:
     ``configs/<task>.json`` declares them (JAX-free, so the CLI builds its flags from it); the env
     module ``ganmpc_jax.envs.<task>`` implements them, and its ``edit`` must take exactly these
     keywords (checked when the task is built)."""
-    return {k: (tuple(v["values"]) if "values" in v else None) for k, v in _task_file(task)["physics"].items()}
+    return dict(_physics_items(task))
+
+
+@functools.lru_cache(maxsize=None)
+def _physics_items(task: str) -> tuple[tuple[str, tuple[Any, ...] | None], ...]:
+    # Parsed once per task: env properties (``Task.multipliers``, ``.choices``) read it on every access.
+    return tuple((k, tuple(v["values"]) if "values" in v else None) for k, v in _task_file(task)["physics"].items())
 
 
 def physics_doc(task: str, keyword: str) -> str:
