@@ -147,7 +147,9 @@ def _parser() -> argparse.ArgumentParser:
 
     r = sub.add_parser("reproduce", help="the paper's table of a task, cell by cell (resumable): "
                        "results/<table>.json, .md and .png")
-    r.add_argument("--table", required=True, choices=TASKS)
+    r.add_argument("--table", required=True, type=_tables, metavar="TABLE[,TABLE...]|all",
+                   help=f"one of {', '.join(TASKS)}, several comma separated, or all (the paper's three tables "
+                        "in turn, each resumable)")
     r.add_argument("--algos", default="bc,l2-mpc-sa,l2-mpc-s,gan-mpc",
                    help="comma separated, of bc, l2-mpc-sa, l2-mpc-s, gan-mpc, gan-mpc-partial (cheetah's "
                         "partially observed demonstrator; added for --table cheetah when gan-mpc is asked)")
@@ -496,23 +498,37 @@ def _parse_set(text: str | None, hparams: bool = False) -> dict:
     return out
 
 
+def _tables(text: str) -> list[str]:
+    """``--table``: one task, several comma separated (in the order given, repeats dropped), or ``all``
+    (the paper's three tables in its order: cartpole, pendulum, cheetah)."""
+    from ganmpc_jax.settings import TASKS
+
+    names = list(TASKS) if text.strip() == "all" else [t.strip() for t in text.split(",") if t.strip()]
+    bad = [t for t in names if t not in TASKS]
+    if bad or not names:  # the parser reports it (one line, exit 2) before anything imports jax
+        raise argparse.ArgumentTypeError(f"unknown {bad or [text]}; allowed {list(TASKS)}, comma separated, or all")
+    return list(dict.fromkeys(names))
+
+
 def cmd_reproduce(args) -> int:
     from ganmpc_jax import reproduce
 
+    tables = args.table  # a list: _tables parsed it
     algos = [a.strip() for a in args.algos.split(",") if a.strip()]
     bad = [a for a in algos if a not in reproduce.ALGOS]
     if bad:
         raise CliError(f"--algos: unknown {bad}; allowed {list(reproduce.ALGOS)}")
-    if args.table == "cheetah" and "gan-mpc" in algos and "gan-mpc-partial" not in algos:
-        algos.append("gan-mpc-partial")
     if args.seeds < 1:
         raise CliError(f"--seeds must be >= 1, got {args.seeds}")
     if args.eval_episodes is not None and args.eval_episodes < 1:
         raise CliError(f"--eval-episodes must be >= 1, got {args.eval_episodes}")
     variants = [v.strip() for v in args.variants.split(",")] if args.variants else None
-    known = [reproduce.label(args.table, row["physics"]) for row in reproduce.table_rows(args.table)]
-    if variants and any(v not in known for v in variants):
-        raise CliError(f"--variants: unknown {[v for v in variants if v not in known]}; the {args.table} table has {known}")
+    if variants and len(tables) > 1:
+        raise CliError(f"--variants names rows of one table; got --table {','.join(tables)}")
+    for table in tables:
+        known = [reproduce.label(table, row["physics"]) for row in reproduce.table_rows(table)]
+        if variants and any(v not in known for v in variants):
+            raise CliError(f"--variants: unknown {[v for v in variants if v not in known]}; the {table} table has {known}")
     _writable_dir(args.out)
     overrides = _parse_set(args.set, hparams=True)
     if args.eval_episodes:
@@ -522,16 +538,23 @@ def cmd_reproduce(args) -> int:
               "their 'overrides' (consider another --out for an ablation)", file=sys.stderr)
     t0 = time.time()
     log = lambda s: print(f"[{time.time() - t0:7.1f}s] {s}", file=sys.stderr, flush=True)  # noqa: E731
-    records = reproduce.reproduce(args.table, algos=algos, seeds=args.seeds, out=args.out, preset=args.preset,
-                                  overrides=overrides, variants=variants, resume=not args.no_resume, log=log,
-                                  quiet=args.quiet)
-    text = reproduce.write_markdown(args.table, records, args.out / f"{args.table}.md")
-    try:
-        reproduce.write_chart(args.table, records, args.out / f"{args.table}.png")
-    except ImportError as e:  # matplotlib is a dependency, but a --no-deps install may lack it
-        print(f"chart skipped ({e}); the .json and .md are written", file=sys.stderr)
-    print(text)
-    print(f"wrote {args.out / (args.table + '.json')}, .md and .png in {time.time() - t0:.0f}s", file=sys.stderr)
+    for table in tables:
+        table_algos = list(algos)
+        if table == "cheetah" and "gan-mpc" in table_algos and "gan-mpc-partial" not in table_algos:
+            table_algos.append("gan-mpc-partial")
+        if not reproduce.cells(table, table_algos, variants):  # e.g. only gan-mpc-partial, which is cheetah's
+            log(f"{table}: no cell of --algos {args.algos} in this table; skipped")
+            continue
+        records = reproduce.reproduce(table, algos=table_algos, seeds=args.seeds, out=args.out, preset=args.preset,
+                                      overrides=overrides, variants=variants, resume=not args.no_resume, log=log,
+                                      quiet=args.quiet)
+        text = reproduce.write_markdown(table, records, args.out / f"{table}.md")
+        try:
+            reproduce.write_chart(table, records, args.out / f"{table}.png")
+        except ImportError as e:  # matplotlib is a dependency, but a --no-deps install may lack it
+            print(f"chart skipped ({e}); the .json and .md are written", file=sys.stderr)
+        print(text)
+        print(f"wrote {args.out / (table + '.json')}, .md and .png in {time.time() - t0:.0f}s", file=sys.stderr)
     return 0
 
 

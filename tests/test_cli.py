@@ -157,7 +157,8 @@ def test_chunked_evaluation_equals_one_call(run_dir):
 def test_help_and_argument_errors_need_no_jax():
     """--help and a bad flag answer from the JAX-free settings: no heavy import, no import chatter."""
     code = ("import sys\nfrom ganmpc_jax import cli\n"
-            "for argv in (['--help'], ['train', '--help'], ['train', '--task', 'walker']):\n"
+            "for argv in (['--help'], ['train', '--help'], ['train', '--task', 'walker'],\n"
+            "             ['reproduce', '--table', 'walker']):\n"
             "    try:\n        cli.main(argv)\n    except SystemExit:\n        pass\n"
             "heavy = sorted(m for m in ('jax', 'mujoco', 'flax', 'orbax', 'brax') if m in sys.modules)\n"
             "print('HEAVY', heavy)\n")
@@ -166,6 +167,7 @@ def test_help_and_argument_errors_need_no_jax():
     assert "HEAVY []" in proc.stdout, proc.stdout[-300:]
     assert "warp" not in proc.stdout + proc.stderr
     assert "invalid choice: 'walker'" in proc.stderr
+    assert "argument --table: unknown ['walker']" in proc.stderr
 
 
 def test_flags_and_their_allowed_values_come_from_one_declaration():

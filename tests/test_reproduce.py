@@ -94,8 +94,25 @@ def test_cell_progress_waits_for_every_seed_and_averages():
     (["reproduce", "--table", "pendulum", "--seeds", "0"], "--seeds"),
     (["reproduce", "--table", "pendulum", "--set", "nope=1"], "--set"),
     (["reproduce", "--table", "pendulum", "--set", "action_weight=nan"], "--set"),
+    (["reproduce", "--table", "pendulum,nope"], "--table: unknown ['nope']"),
+    (["reproduce", "--table", ","], "--table: unknown"),
+    (["reproduce", "--table", "all", "--variants", "P1"], "--variants"),
 ])
 def test_reproduce_bad_input_is_one_line(argv, needle, capsys, tmp_path):
     assert cli.main(argv + ["--out", str(tmp_path / "r")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and needle in err[0], err
+
+
+def test_table_list_keeps_its_order_and_all_is_the_papers():
+    assert cli._tables("all") == ["cartpole", "pendulum", "cheetah"]
+    assert cli._tables("pendulum, cartpole,pendulum") == ["pendulum", "cartpole"]
+
+
+def test_reproduce_several_tables_skips_those_without_a_cell(capsys, tmp_path):
+    # gan-mpc-partial exists only in the cheetah table: both tables are visited, neither trains
+    argv = ["reproduce", "--table", "cartpole,pendulum", "--algos", "gan-mpc-partial", "--out", str(tmp_path)]
+    assert cli.main(argv) == 0
+    err = capsys.readouterr().err
+    assert "cartpole: no cell" in err and "pendulum: no cell" in err
+    assert not list(tmp_path.glob("*.json"))
