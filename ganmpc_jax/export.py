@@ -27,7 +27,8 @@ def to_minari(demos, dataset_id: str, *, root: str | os.PathLike | None = None, 
     Args:
       demos: the demonstrations.
       dataset_id: Minari's ``(namespace/)(env_name-)dataset_name-v(version)``.
-      root: Minari's datasets folder (sets ``MINARI_DATASETS_PATH``); default Minari's own.
+      root: Minari's datasets folder (``MINARI_DATASETS_PATH`` is set to it for this call only and
+        restored after); default Minari's own.
       author: recorded in the dataset.
 
     Returns:
@@ -43,9 +44,21 @@ def to_minari(demos, dataset_id: str, *, root: str | os.PathLike | None = None, 
         from minari.data_collector import EpisodeBuffer
     except ImportError as e:
         raise ImportError(f"Minari export needs the optional extra: pip install \"ganmpc-jax[minari]\" ({e})") from None
-    if root is not None:
-        pathlib.Path(root).mkdir(parents=True, exist_ok=True)
-        os.environ["MINARI_DATASETS_PATH"] = str(pathlib.Path(root).absolute())
+    if root is None:
+        return _write(demos, dataset_id, author, gym, minari, EpisodeBuffer)
+    pathlib.Path(root).mkdir(parents=True, exist_ok=True)
+    before = os.environ.get("MINARI_DATASETS_PATH")
+    os.environ["MINARI_DATASETS_PATH"] = str(pathlib.Path(root).absolute())
+    try:  # Minari reads the folder from the environment; the caller's environment is left as it was
+        return _write(demos, dataset_id, author, gym, minari, EpisodeBuffer)
+    finally:
+        if before is None:
+            os.environ.pop("MINARI_DATASETS_PATH", None)
+        else:
+            os.environ["MINARI_DATASETS_PATH"] = before
+
+
+def _write(demos, dataset_id, author, gym, minari, EpisodeBuffer):
     if dataset_id in minari.list_local_datasets():
         raise ValueError(f"Minari dataset {dataset_id!r} already exists in {os.environ.get('MINARI_DATASETS_PATH', '~/.minari')}")
     n, m = demos.obs.shape[-1], demos.actions.shape[-1]

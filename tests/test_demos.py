@@ -2,6 +2,7 @@
 the shipped demonstrations (when present) are real transitions of their task."""
 
 import json
+import os
 
 import jax
 import jax.numpy as jnp
@@ -156,17 +157,20 @@ def test_shipped_expert_reproduces_a_recorded_return(task):
     assert d.returns.mean() >= thresholds[task]
 
 
-def test_minari_export_round_trip(tmp_path, capsys):
+def test_minari_export_round_trip(tmp_path, capsys, monkeypatch):
     """`ganmpc-jax export`: every demonstration becomes one Minari episode with its arrays intact."""
     pytest.importorskip("minari")
     from ganmpc_jax import cli
 
+    monkeypatch.delenv("MINARI_DATASETS_PATH", raising=False)
     path = demos.save(tmp_path / "x.npz", _arrays(n=3, t=5), dict(task="pendulum", algorithm="sac"))
     assert cli.main(["export", "--task", "pendulum", "--demos", str(path), "--dataset-id", "test/pend-v0",
                      "--out", str(tmp_path / "minari")]) == 0
     assert "3 episodes, 15 steps" in capsys.readouterr().out
+    assert "MINARI_DATASETS_PATH" not in os.environ  # the caller's environment is left as it was
     import minari
 
+    monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path / "minari"))
     ds = minari.load_dataset("test/pend-v0")
     d = demos.load("pendulum", path)
     for i, ep in enumerate(ds.iterate_episodes()):
