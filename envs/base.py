@@ -14,12 +14,16 @@ compiled step and a batch of them can be vmapped.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import dataclasses
 import functools
 import importlib.util
 import inspect
+import io
 import pathlib
+import re
+import sys
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
@@ -27,9 +31,17 @@ import jax
 import jax.numpy as jnp
 import mujoco
 import numpy as np
-from brax.envs.base import Env, State
 from flax import struct
-from mujoco import mjx
+
+# mujoco.mjx prints "Failed to import warp: ..." to *stdout* on import when its optional Warp backend
+# is absent (we use MJX's JAX implementation); that would mix into a command's output. Those two
+# lines are dropped; anything else printed during the import goes to stderr.
+with contextlib.redirect_stdout(io.StringIO()) as _import_stdout:
+    from brax.envs.base import Env, State
+    from mujoco import mjx
+for _line in _import_stdout.getvalue().splitlines():
+    if not re.match(r"Failed to import (mujoco_)?warp\b", _line):
+        print(_line, file=sys.stderr)
 
 from ganmpc_jax import settings
 

@@ -13,6 +13,7 @@ import contextlib
 import jax
 import jax.numpy as jnp
 import numpy as np
+import ganmpc_jax.envs.base  # noqa: F401  (first: it imports brax and mjx without mjx's stdout chatter)
 from brax.envs.base import Wrapper
 
 __all__ = ["FullResetWrapper", "brax_compat", "full_reset_wrap"]

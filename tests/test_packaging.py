@@ -28,3 +28,16 @@ def test_wheel_ships_package_data():
     assert (root / "py.typed").is_file()
     assert list((root / "configs").glob("*.json")), "the paper's configs are missing from the wheel"
     assert importlib.util.find_spec("envs") is None
+
+
+def test_importing_the_library_prints_nothing_to_stdout():
+    """mujoco.mjx prints 'Failed to import warp' to stdout without its optional backend; a library
+    import (and so a command's output, e.g. a table's markdown) must not carry it."""
+    import subprocess
+    import sys
+
+    code = "import ganmpc_jax.brax_compat, ganmpc_jax.envs, ganmpc_jax.train"
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr[-500:]
+    assert proc.stdout == "", proc.stdout
+    assert "warp" not in proc.stderr, proc.stderr
