@@ -33,6 +33,24 @@ import mujoco
 import numpy as np
 from flax import struct
 
+
+def _check_mujoco_pair() -> None:
+    """mujoco-mjx 3.x reads ``MjModel`` fields (``geom_solmix``, ...) that mujoco 4.1 removed: the pair
+    then fails deep inside ``mjx.put_model``. Say so at import, with the fix."""
+    import importlib.metadata
+
+    try:
+        mjx_version = importlib.metadata.version("mujoco-mjx")
+    except importlib.metadata.PackageNotFoundError:
+        return
+    if mjx_version.startswith("3.") and not hasattr(mujoco.MjModel, "geom_solmix"):
+        raise ImportError(f"mujoco {mujoco.__version__} does not work with mujoco-mjx {mjx_version} (mjx reads "
+                          "MjModel.geom_solmix, which this mujoco lacks); install the tested pair: "
+                          "pip install 'mujoco>=4.0.1,<4.1' 'mujoco-mjx>=3.17,<4'")
+
+
+_check_mujoco_pair()
+
 # mujoco.mjx prints "Failed to import warp: ..." to *stdout* on import when its optional Warp backend
 # is absent (we use MJX's JAX implementation); that would mix into a command's output. Those two
 # lines are dropped; anything else printed during the import goes to stderr.

@@ -41,3 +41,17 @@ def test_importing_the_library_prints_nothing_to_stdout():
     assert proc.returncode == 0, proc.stderr[-500:]
     assert proc.stdout == "", proc.stdout
     assert "warp" not in proc.stderr, proc.stderr
+
+
+def test_a_mujoco_that_mjx_cannot_read_is_named_at_import(monkeypatch):
+    """mujoco 4.1 dropped MjModel.geom_solmix, which mujoco-mjx 3.x reads: one clear ImportError."""
+    import importlib.metadata
+
+    from ganmpc_jax.envs import base
+
+    if not importlib.metadata.version("mujoco-mjx").startswith("3."):
+        pytest.skip("the check is for mujoco-mjx 3.x")
+    base._check_mujoco_pair()  # the installed pair is fine
+    monkeypatch.setattr(base.mujoco, "MjModel", type("MjModel", (), {}))
+    with pytest.raises(ImportError, match=r"mujoco>=4.0.1,<4.1"):
+        base._check_mujoco_pair()
