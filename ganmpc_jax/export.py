@@ -12,6 +12,7 @@ the dataset's description. Needs the optional extra: ``pip install "ganmpc-jax[m
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import pathlib
@@ -44,37 +45,43 @@ def to_minari(demos, dataset_id: str, *, root: str | os.PathLike | None = None, 
         from minari.data_collector import EpisodeBuffer
     except ImportError as e:
         raise ImportError(f"Minari export needs the optional extra: pip install \"ganmpc-jax[minari]\" ({e})") from None
+    if root is not None:
+        pathlib.Path(root).mkdir(parents=True, exist_ok=True)
+    with _datasets_path(root):
+        if dataset_id in minari.list_local_datasets():
+            raise ValueError(f"Minari dataset {dataset_id!r} already exists in {os.environ.get('MINARI_DATASETS_PATH', '~/.minari')}")
+        n, m = demos.obs.shape[-1], demos.actions.shape[-1]
+        obs_space = gym.spaces.Box(-np.inf, np.inf, (n,), np.float32)
+        act_space = gym.spaces.Box(-1.0, 1.0, (m,), np.float32)
+        buffer = []
+        for i in range(demos.num_demos):
+            T = demos.actions.shape[1]
+            trunc = np.zeros(T, bool)
+            trunc[-1] = True
+            buffer.append(EpisodeBuffer(id=i, observations=demos.obs[i], actions=demos.actions[i],
+                                        rewards=demos.rewards[i], terminations=np.zeros(T, bool), truncations=trunc,
+                                        infos={"qpos": demos.qpos[i], "qvel": demos.qvel[i]}))
+        meta = {k: v for k, v in demos.metadata.items() if k not in ("returns",)}
+        return minari.create_dataset_from_buffers(
+            dataset_id=dataset_id, buffer=buffer, observation_space=obs_space, action_space=act_space,
+            algorithm_name=str(demos.metadata.get("algorithm", "unknown")), author=author,
+            description=f"ganmpc-jax demonstrations of dm_control {demos.metadata.get('task')}: " + json.dumps(meta, sort_keys=True),
+        )
+
+
+@contextlib.contextmanager
+def _datasets_path(root):
+    """Minari reads its folder from ``MINARI_DATASETS_PATH``: set it to ``root`` (if given) for the
+    block only, leaving the caller's environment as it was."""
     if root is None:
-        return _write(demos, dataset_id, author, gym, minari, EpisodeBuffer)
-    pathlib.Path(root).mkdir(parents=True, exist_ok=True)
+        yield
+        return
     before = os.environ.get("MINARI_DATASETS_PATH")
     os.environ["MINARI_DATASETS_PATH"] = str(pathlib.Path(root).absolute())
-    try:  # Minari reads the folder from the environment; the caller's environment is left as it was
-        return _write(demos, dataset_id, author, gym, minari, EpisodeBuffer)
+    try:
+        yield
     finally:
         if before is None:
             os.environ.pop("MINARI_DATASETS_PATH", None)
         else:
             os.environ["MINARI_DATASETS_PATH"] = before
-
-
-def _write(demos, dataset_id, author, gym, minari, EpisodeBuffer):
-    if dataset_id in minari.list_local_datasets():
-        raise ValueError(f"Minari dataset {dataset_id!r} already exists in {os.environ.get('MINARI_DATASETS_PATH', '~/.minari')}")
-    n, m = demos.obs.shape[-1], demos.actions.shape[-1]
-    obs_space = gym.spaces.Box(-np.inf, np.inf, (n,), np.float32)
-    act_space = gym.spaces.Box(-1.0, 1.0, (m,), np.float32)
-    buffer = []
-    for i in range(demos.num_demos):
-        T = demos.actions.shape[1]
-        trunc = np.zeros(T, bool)
-        trunc[-1] = True
-        buffer.append(EpisodeBuffer(id=i, observations=demos.obs[i], actions=demos.actions[i],
-                                    rewards=demos.rewards[i], terminations=np.zeros(T, bool), truncations=trunc,
-                                    infos={"qpos": demos.qpos[i], "qvel": demos.qvel[i]}))
-    meta = {k: v for k, v in demos.metadata.items() if k not in ("returns",)}
-    return minari.create_dataset_from_buffers(
-        dataset_id=dataset_id, buffer=buffer, observation_space=obs_space, action_space=act_space,
-        algorithm_name=str(demos.metadata.get("algorithm", "unknown")), author=author,
-        description=f"ganmpc-jax demonstrations of dm_control {demos.metadata.get('task')}: " + json.dumps(meta, sort_keys=True),
-    )
