@@ -198,12 +198,23 @@ def _same_cell(rec: dict, cell: Cell, seeds: int, preset: str, overrides: dict) 
             and _as_json(rec.get("overrides", {})) == _as_json(overrides or {}))
 
 
+_CONFIG_DEFAULTS = {f.name: f.default for f in dataclasses.fields(config_lib.TrainConfig)}
+
+
+def _recorded_config(rec: dict) -> dict | None:
+    """A record's resolved config, a setting added to ``TrainConfig`` after the record was made
+    read at its default (a new option's default keeps the behaviour the record ran with)."""
+    if not isinstance(rec.get("config"), dict):
+        return None
+    return {**_CONFIG_DEFAULTS, **rec["config"]}
+
+
 def _same_settings(rec: dict, cell: Cell, seeds: int, preset: str, overrides: dict,
                    settings: tuple[dict, dict]) -> bool:
     """The same cell run with the same resolved settings: a record made before a default or a
     task's ``ours`` settings changed does not count, so resuming reruns it."""
     return (_same_cell(rec, cell, seeds, preset, overrides)
-            and _as_json(rec.get("config")) == _as_json(settings[0])
+            and _as_json(_recorded_config(rec)) == _as_json(settings[0])
             and _as_json(rec.get("hparams")) == _as_json(settings[1]))
 
 

@@ -34,6 +34,7 @@ CHOICES: dict[str, tuple[Any, ...]] = {
     "state_mask": (None, "partial"),
     "action_ref": ("guess", "zero"),
     "gen_rollout": ("plan", "receding"),
+    "gen_start": ("demo", "replay"),
     "stage_cost": ("track", "flow"),
     "mpc_guess": ("bc", "warm"),
     "ilqr_line_search": ("parallel", "backtracking", "auto"),
@@ -103,6 +104,12 @@ class TrainConfig:
       gen_rollout: the generator's trajectories: ``receding`` (P-1 MPC solves, each applying
         its first action: Section 4) or ``plan`` (the first P states of one solve from the
         window's first state, as the authors' code does: P-1 times cheaper; needs P <= H + 1).
+      gen_start: where the generator's rollouts start: ``demo`` (the first states of the B/2
+        demonstrator windows they are compared with: Algorithm 1) or ``replay`` (B/2 states drawn
+        uniformly from the imitator's own real-env rollouts in the replay set, so that the
+        discriminator sees the learned MPC from the states the imitator actually visits; the
+        demonstrator's windows stay the real side). ``gan-mpc`` only: the L2 baselines compare
+        each generated window with the demonstrator window it started from. Ours: ``demo``.
     """
 
     task: str = "pendulum"
@@ -133,6 +140,7 @@ class TrainConfig:
     cost_init_scale: float = 0.01
     action_ref: str = "guess"
     gen_rollout: str = "plan"
+    gen_start: str = "demo"
     stage_cost: str = "track"
     mpc_guess: str = "bc"
     ilqr_cost_tol: float | None = None
@@ -168,6 +176,9 @@ class TrainConfig:
         if self.ilqr_cost_tol is not None and not (isinstance(self.ilqr_cost_tol, (int, float))
                                                    and 0.0 < self.ilqr_cost_tol <= 1.0):
             raise ValueError(f"ilqr_cost_tol must be None or lie in (0, 1], got {self.ilqr_cost_tol!r}")
+        if self.gen_start == "replay" and self.algo in ("l2-mpc-s", "l2-mpc-sa"):
+            raise ValueError(f"gen_start='replay' is for gan-mpc; {self.algo} compares each generated window "
+                             "with the demonstrator window it starts from (use gen_start='demo')")
         if self.state_mask == "partial" and self.task != "cheetah":
             raise ValueError("state_mask='partial' is the paper's cheetah setting; use it with task=cheetah")
 

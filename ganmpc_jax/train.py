@@ -11,7 +11,8 @@ The pieces, each pure and jit-able:
   next-state predictor ``N_Psi`` fitted.
 * :func:`train_step` -- one iteration: K imitator rollouts in the real MJX env of the imitator's
   physics with the MPC policy, dynamics fine-tuning on the replay set, B/2 generator rollouts of
-  length P in the learned model from the first states of B/2 demonstrator windows, a
+  length P in the learned model from the first states of B/2 demonstrator windows (or, with
+  ``gen_start="replay"``, from states of the imitator's own rollouts), a
   discriminator update (logistic + R1), a generator update through the iLQR solutions (implicit
   gradients), then Polyak mixing. One ``jax.jit`` covers it all.
 * :func:`train` -- ``init_state`` then ``lax.scan`` of ``train_step``: a whole run, which can be
@@ -211,6 +212,14 @@ def _demo_windows(key, data: DemoData, num: int, P: int):
     return take_obs(i, t), take_act(i, t)
 
 
+def _replay_states(key, buffer_obs, count, num: int):
+    """``num`` states drawn uniformly from the first ``count`` rollouts of the replay set."""
+    k1, k2 = jax.random.split(key)
+    i = jax.random.randint(k1, (num,), 0, count)
+    t = jax.random.randint(k2, (num,), 0, buffer_obs.shape[1])
+    return buffer_obs[i, t]
+
+
 def train_step(state: TrainState, models: Models, hparams: HParams, physics, data: DemoData):
     """One iteration of Algorithm 1. Returns ``(state, metrics)`` (metrics: dict of scalars)."""
     cfg = models.config
@@ -240,14 +249,20 @@ def train_step(state: TrainState, models: Models, hparams: HParams, physics, dat
     state = state.replace(dyn=dyn, dyn_opt=dyn_opt, buffer_obs=buffer_obs,
                           buffer_actions=buffer_actions, buffer_count=count)
 
-    # 3. Generator rollouts from the first states of B/2 demonstrator windows.
+    # 3. Generator rollouts from the first states of B/2 demonstrator windows (Algorithm 1), or
+    #    from B/2 states the imitator visited in the real env (``gen_start="replay"``).
+    #    (The replay draw folds a constant into ``k_win`` so that ``demo`` runs keep their keys.)
     real_states, real_actions = _demo_windows(k_win, data, B // 2, P)
+    if cfg.gen_start == "demo":
+        starts = real_states[:, 0]
+    else:
+        starts = _replay_states(jax.random.fold_in(k_win, 1), buffer_obs, count, B // 2)
     generate = jax.vmap(make_generator(models), in_axes=(None, 0))
     policy = policy_of(state, hparams)
     gan_optim = losses.make_optimizer(hparams.lr, hparams.clip)
 
     def generated(cost_params):
-        return generate(policy._replace(cost=cost_params), real_states[:, 0])
+        return generate(policy._replace(cost=cost_params), starts)
 
     if cfg.algo == "gan-mpc":
         fake_states, _ = generated(state.cost)

@@ -68,6 +68,12 @@ def test_a_tiny_table_records_resumes_and_renders(tmp_path):
     assert "Settings changed from the task's defaults" in md and "ilqr_iterations=2" in md  # TINY's overrides
     old = reproduce.write_markdown("cartpole", stale, tmp_path / "old.md")
     assert old.count("(old settings)") == 2  # the marked cell and the legend
+    # A setting added to TrainConfig after a record was made counts at its default: not stale ...
+    before = [dict(r, config={k: v for k, v in r["config"].items() if k != "gen_start"}) for r in recs]
+    assert "(old settings)" not in reproduce.write_markdown("cartpole", before, tmp_path / "before.md")
+    # ... but a recorded value other than today's is.
+    other = [dict(recs[0], config=dict(recs[0]["config"], gen_start="replay")), recs[1]]
+    assert reproduce.write_markdown("cartpole", other, tmp_path / "other.md").count("(old settings)") == 2
     mixed = [dict(recs[0], device="NVIDIA H200"), recs[1]]
     assert "[NVIDIA H200]" in reproduce.write_markdown("cartpole", mixed, tmp_path / "mixed.md")
     reproduce.write_chart("cartpole", recs, tmp_path / "cartpole.png")

@@ -160,3 +160,26 @@ def test_partial_state_mask_is_the_papers_cheetah_table():
     assert np.all(mask[pos[0]:pos[1]] == 1) and mask[vel[0]] == 1 and np.all(mask[vel[0] + 1:vel[1]] == 0)
     with pytest.raises(ValueError, match="state_mask"):
         config_lib.resolve("pendulum", "gan-mpc", "smoke", {"state_mask": "partial"})
+
+
+def test_replay_starts_come_from_the_filled_rollouts_only():
+    """``gen_start="replay"``: every start is a state of one of the first ``count`` rollouts."""
+    from ganmpc_jax.train import _replay_states
+    R, T, n, count = 5, 7, 3, 2
+    filled = jnp.arange(count * T * n, dtype=jnp.float32).reshape(count, T, n) + 1.0
+    buffer = jnp.full((R, T, n), jnp.nan).at[:count].set(filled)
+    starts = np.asarray(jax.jit(_replay_states, static_argnums=3)(jax.random.PRNGKey(0), buffer, jnp.int32(count), 64))
+    assert starts.shape == (64, n) and np.all(np.isfinite(starts))
+    rows = {tuple(r) for r in np.asarray(filled).reshape(-1, n)}
+    assert all(tuple(s) in rows for s in starts)
+    assert len({tuple(s) for s in starts}) > 8  # spread over the rollouts' times, not one state
+
+
+def test_replay_starts_are_refused_for_the_l2_baselines():
+    for algo in ("l2-mpc-s", "l2-mpc-sa"):
+        with pytest.raises(ValueError, match="gen_start"):
+            config_lib.resolve("pendulum", algo, "smoke", {"gen_start": "replay"})
+    cfg, _ = config_lib.resolve("pendulum", "gan-mpc", "smoke", {"gen_start": "replay"})
+    assert cfg.gen_start == "replay"
+    with pytest.raises(ValueError, match="gen_start must be one of"):
+        config_lib.resolve("pendulum", "gan-mpc", "smoke", {"gen_start": "expert"})
