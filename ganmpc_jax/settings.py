@@ -35,6 +35,7 @@ CHOICES: dict[str, tuple[Any, ...]] = {
     "action_ref": ("guess", "zero"),
     "gen_rollout": ("plan", "receding"),
     "gen_start": ("demo", "replay"),
+    "disc_input": ("absolute", "relative"),
     "stage_cost": ("track", "flow"),
     "mpc_guess": ("bc", "warm"),
     "ilqr_line_search": ("parallel", "backtracking", "auto"),
@@ -110,6 +111,10 @@ class TrainConfig:
         discriminator sees the learned MPC from the states the imitator actually visits; the
         demonstrator's windows stay the real side). ``gan-mpc`` only: the L2 baselines compare
         each generated window with the demonstrator window it started from. Ours: ``demo``.
+      disc_input: what the discriminator sees of each window: ``absolute`` (the states: the
+        paper's) or ``relative`` (each state minus the window's first state, so that where a window
+        starts, which the generator cannot change, cannot decide the game; meant for
+        ``gen_start="replay"``). ``gan-mpc`` only. Ours: ``absolute``.
     """
 
     task: str = "pendulum"
@@ -141,6 +146,7 @@ class TrainConfig:
     action_ref: str = "guess"
     gen_rollout: str = "plan"
     gen_start: str = "demo"
+    disc_input: str = "absolute"
     stage_cost: str = "track"
     mpc_guess: str = "bc"
     ilqr_cost_tol: float | None = None
@@ -179,6 +185,9 @@ class TrainConfig:
         if self.gen_start == "replay" and self.algo in ("l2-mpc-s", "l2-mpc-sa"):
             raise ValueError(f"gen_start='replay' is for gan-mpc; {self.algo} compares each generated window "
                              "with the demonstrator window it starts from (use gen_start='demo')")
+        if self.disc_input == "relative" and self.algo != "gan-mpc":
+            raise ValueError(f"disc_input='relative' changes the discriminator, which only gan-mpc has; "
+                             f"got algo={self.algo!r}")
         if self.state_mask == "partial" and self.task != "cheetah":
             raise ValueError("state_mask='partial' is the paper's cheetah setting; use it with task=cheetah")
 

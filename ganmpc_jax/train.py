@@ -265,12 +265,15 @@ def train_step(state: TrainState, models: Models, hparams: HParams, physics, dat
         return generate(policy._replace(cost=cost_params), starts)
 
     if cfg.algo == "gan-mpc":
+        def seen(windows):  # what the discriminator sees of a (B/2, P, n) batch of windows
+            return windows - windows[:, :1] if cfg.disc_input == "relative" else windows
+
         fake_states, _ = generated(state.cost)
         fake_states = jax.lax.stop_gradient(fake_states)
         chex.assert_equal_shape([fake_states, real_states])  # trace-time: (B/2, P, n) both
 
         # 4. Discriminator update (logistic loss + R1 on the demonstrator's windows).
-        batch = losses.DiscriminatorBatch(real_states, fake_states)
+        batch = losses.DiscriminatorBatch(seen(real_states), seen(fake_states))
 
         def disc_body(_, carry):
             disc, disc_opt = carry
@@ -286,7 +289,7 @@ def train_step(state: TrainState, models: Models, hparams: HParams, physics, dat
 
         def gen_loss(cost_params):
             fake, _ = generated(cost_params)
-            return losses.generator_loss(state.disc, fake, models.discriminator)
+            return losses.generator_loss(state.disc, seen(fake), models.discriminator)
     elif cfg.algo in ("l2-mpc-s", "l2-mpc-sa"):
         def gen_loss(cost_params):
             fake, fake_actions = generated(cost_params)

@@ -183,3 +183,22 @@ def test_replay_starts_are_refused_for_the_l2_baselines():
     assert cfg.gen_start == "replay"
     with pytest.raises(ValueError, match="gen_start must be one of"):
         config_lib.resolve("pendulum", "gan-mpc", "smoke", {"gen_start": "expert"})
+
+
+def test_relative_discriminator_input_is_gan_mpc_only():
+    cfg, _ = config_lib.resolve("pendulum", "gan-mpc", "smoke", {"disc_input": "relative"})
+    assert cfg.disc_input == "relative"
+    for algo in ("bc", "l2-mpc-s", "l2-mpc-sa"):
+        with pytest.raises(ValueError, match="disc_input"):
+            config_lib.resolve("pendulum", algo, "smoke", {"disc_input": "relative"})
+
+
+@SLOW
+def test_replay_starts_with_relative_windows_train(setup):
+    cfg, hp, models, data, physics = setup
+    cfg2, _ = config_lib.resolve("pendulum", "gan-mpc", "smoke",
+                                 dict(TINY, gen_start="replay", disc_input="relative"))
+    state, metrics = jax.jit(lambda k: train(k, make_models(cfg2), hp, physics, data))(jax.random.PRNGKey(0))
+    for name in ("disc_loss", "gen_loss", "dyn_loss"):
+        assert np.all(np.isfinite(metrics[name])), name
+    assert int(state.buffer_count) == cfg2.n_mpc * cfg2.k_rollouts
