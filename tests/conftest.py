@@ -1,7 +1,13 @@
 """Shared test setup: a persistent compilation cache for this session, and small demonstrations.
 
 Several tests compile the same programs (the CLI and the library paths, a run and its resume);
-the cache makes every compile after the first one cheap.
+the cache makes every compile after the first one cheap. pytest-xdist's workers (pyproject's
+addopts) inherit the controller's cache folder through GANMPC_TEST_JAX_CACHE, so they share it.
+
+The suite's time is compiling, not running, tiny programs: XLA's backend (LLVM) optimisation is
+turned down for it (`--xla_backend_optimization_level=0`, about a quarter less compile time on
+this project's programs; the tests compare results within one setting, never against a figure
+measured at another). Set XLA_FLAGS yourself to override.
 """
 
 import os
@@ -10,10 +16,14 @@ import tempfile
 # Headless rendering (tests/test_cli.py's render test): MuJoCo reads this when it is first imported.
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+if "xla_backend_optimization_level" not in os.environ.get("XLA_FLAGS", ""):
+    os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") + " --xla_backend_optimization_level=0").strip()
+
 import jax
 import pytest
 
 _CACHE = os.environ.get("GANMPC_TEST_JAX_CACHE") or tempfile.mkdtemp(prefix="ganmpc-jax-cache-")
+os.environ["GANMPC_TEST_JAX_CACHE"] = _CACHE  # xdist workers, started after this, use the same folder
 os.environ["GANMPC_JAX_CACHE"] = _CACHE  # the CLI's own cache (cli.main in tests) is this one too
 jax.config.update("jax_compilation_cache_dir", _CACHE)
 jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)

@@ -55,6 +55,7 @@ def test_warm_started_decisions_reach_the_cold_solutions(trained):
     np.testing.assert_allclose(c_warm.us[-1], c_warm.us[-2], atol=1e-7)
 
 
+@pytest.mark.slow  # another full compile; CI's 15 minutes keep it out of the fast step
 def test_generator_gradients_agree_with_and_without_warm_start(trained):
     """The implicit gradient does not depend on the guess: at converged solutions they agree."""
     cfg, _, data, policy = trained
@@ -97,6 +98,7 @@ def test_flow_planner_solves_with_the_learned_models(trained):
     assert float(res.cost) <= float(res.cost_init) + 1e-6
 
 
+@pytest.mark.slow  # another full compile; CI's 15 minutes keep it out of the fast step
 def test_episodes_one_at_a_time_equal_the_vmapped_batch(trained):
     """``episode_batching="map"`` (each solve exits on its own) gives the vmapped evaluation's episodes."""
     cfg, _, _, policy = trained

@@ -142,6 +142,7 @@ def test_bad_input_from_a_shell_has_no_traceback(tmp_path):
     assert len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
 
 
+@pytest.mark.slow  # another full compile; CI's 15 minutes keep it out of the fast step
 def test_chunked_evaluation_equals_one_call(run_dir):
     """The CLI's evaluation in pieces (for its progress bar) gives the one-call returns."""
     from ganmpc_jax.train import compiled, policy_of

@@ -132,7 +132,8 @@ SHIPPED_EXPERTS = [t for t in SHIPPED if (__import__("ganmpc_jax.experts").exper
 
 
 @pytest.mark.skipif(not SHIPPED_EXPERTS, reason="no demonstrator shipped yet")
-@pytest.mark.parametrize("task", _slow_cheetah(SHIPPED_EXPERTS))
+@pytest.mark.parametrize("task", [pytest.param(t, marks=pytest.mark.slow) if t == "cartpole" else t
+                                  for t in _slow_cheetah(SHIPPED_EXPERTS)])  # cartpole's twin: ~35 s, -m slow
 def test_shipped_expert_reproduces_a_recorded_return(task):
     from ganmpc_jax import experts
 

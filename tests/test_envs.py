@@ -341,7 +341,7 @@ def test_vmap_over_variants_equals_separate_envs(task):
         np.testing.assert_allclose(got, want, rtol=1e-6, atol=1e-6)
 
 
-@pytest.mark.parametrize("task", ["pendulum", "cartpole"])
+@pytest.mark.parametrize("task", ["pendulum", pytest.param("cartpole", marks=pytest.mark.slow)])  # cartpole: ~50 s
 def test_long_random_rollouts_stay_finite(task):
     """A full episode of uniform random actions for 10 seeds of each parity variant."""
     env, reset, _, step = compiled(task)
@@ -431,6 +431,7 @@ def test_cheetah_reset_matches_dm_control_settling():
     assert not np.asarray(states.pipeline_state.time).any()
 
 
+@pytest.mark.slow  # 1000 steps of 12 MJX cheetahs, one call per step: about 3 min of CI's 15
 def test_cheetah_long_random_rollouts_stay_finite():
     """A full episode of uniform random actions for each of the paper's 12 cheetah imitators."""
     env, _, _, step = compiled("cheetah")

@@ -395,6 +395,7 @@ def test_bad_inputs_get_clear_errors():
         mpc.ilqr(_nl_cost, _nl_dynamics, x0, jnp.zeros((TT, MM)), cp, dp, num_iterations=2, gradient="exact")
 
 
+@pytest.mark.slow  # another full compile; CI's 15 minutes keep it out of the fast step
 def test_backtracking_line_search_reaches_the_parallel_solution():
     """One step size at a time (CPU) and all at once (GPU) reach the same box-constrained optimum."""
     x0, cp, dp = _nl_problem()

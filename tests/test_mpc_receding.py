@@ -110,6 +110,7 @@ def test_inverse_problem_recovers_cost_weights():
         np.testing.assert_allclose(jnp.exp(log_q), q_true, rtol=0.05)
 
 
+@pytest.mark.slow  # another full compile; CI's 15 minutes keep it out of the fast step
 def test_closed_over_parameters_are_differentiated():
     """A cost that closes over its (MLP) parameters gets the same gradient as one that takes them."""
     with jax.enable_x64(True):

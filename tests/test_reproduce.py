@@ -30,6 +30,21 @@ def test_cells_come_from_the_task_config():
     assert [c.paper for c in reproduce.cells("pendulum", ["gan-mpc"], ["P3"])] == [(0.553, 0.245)]
 
 
+@pytest.mark.slow  # a second compile (programs with host callbacks are not cached)
+def test_a_cell_with_progress_reports_once_each_and_gives_the_same_numbers(tmp_path):
+    from conftest import record_test_demos
+
+    d = demos.load("cartpole", record_test_demos(tmp_path / "d" / "cartpole.npz", task="cartpole"))
+    kw = dict(algos=["bc"], seeds=2, preset="smoke", overrides=TINY, variants=["P3 C2.5 D1.5"], demos=d)
+    quiet = reproduce.reproduce("cartpole", out=tmp_path / "q", **kw)
+    logs = []  # this run reports progress from inside its compiled call (host callbacks)
+    loud = reproduce.reproduce("cartpole", out=tmp_path / "p", log=logs.append, quiet=False, **kw)
+    assert loud[0]["seed_means"] == quiet[0]["seed_means"]
+    progress = [s for s in logs if s.startswith("  P3 C2.5 D1.5 bc:")]
+    assert [s.split(":")[1].split(" done")[0].split(" at")[0].strip() for s in progress] == (
+        ["iteration 1/1"] + [f"evaluation {k}/10 steps" for k in range(1, 11)])  # once each, not per seed
+
+
 def test_a_tiny_table_records_resumes_and_renders(tmp_path):
     from conftest import record_test_demos
 
@@ -53,15 +68,12 @@ def test_a_tiny_table_records_resumes_and_renders(tmp_path):
     stale = json.loads((tmp_path / "cartpole.json").read_text())
     stale[1]["hparams"]["lr_bc"] = 123.0
     (tmp_path / "cartpole.json").write_text(json.dumps(stale))
-    logs.clear()  # the rerun reports progress from inside its compiled call (host callbacks)
+    logs.clear()
     third = reproduce.reproduce("cartpole", algos=["bc"], seeds=2, out=tmp_path, preset="smoke", overrides=TINY,
-                                variants=rows, demos=d, log=logs.append, quiet=False)
+                                variants=rows, demos=d, log=logs.append)
     assert sum("other settings: rerun" in s for s in logs) == 1 and len(third) == 2
     assert [r["label"] for r in third] == rows and third[1]["hparams"]["lr_bc"] == recs[1]["hparams"]["lr_bc"]
-    assert third[1]["seed_means"] == recs[1]["seed_means"]  # the same cell, rerun with progress, same numbers
-    progress = [s for s in logs if s.startswith("  P3 C2.5 D1.5 bc:")]
-    assert [s.split(":")[1].split(" done")[0].split(" at")[0].strip() for s in progress] == (
-        ["iteration 1/1"] + [f"evaluation {k}/10 steps" for k in range(1, 11)])  # once each, not per seed
+    assert third[1]["seed_means"] == recs[1]["seed_means"]  # the same cell, rerun: the same numbers
     md = reproduce.write_markdown("cartpole", recs, tmp_path / "cartpole.md")
     assert "| P3 C2.5 D1.5 |" in md and "0.522" in md and "not run" in md  # paper BC there: 0.522
     assert "(old settings)" not in md and "[" not in md.split("|---|")[1]
