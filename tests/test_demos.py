@@ -95,12 +95,14 @@ def test_bad_arrays_are_refused_before_writing(tmp_path, field, bad, needle):
 SHIPPED = [t for t in envs.TASKS if demos.default_path(t).is_file()]
 
 
+def _slow_for(tasks, heavy=("cheetah",)):
+    """``tasks`` as parameters, those in ``heavy`` marked slow (run with -m slow). The cheetah's MJX
+    compile is the heavy part; cartpole's twin of a pendulum check can be too (~35 s)."""
+    return [pytest.param(t, marks=pytest.mark.slow) if t in heavy else t for t in tasks]
+
+
 @pytest.mark.skipif(not SHIPPED, reason="no demonstrations shipped yet")
-def _slow_cheetah(tasks):  # the cheetah's MJX compile is the heavy part: run with -m slow
-    return [pytest.param(t, marks=pytest.mark.slow) if t == "cheetah" else t for t in tasks]
-
-
-@pytest.mark.parametrize("task", _slow_cheetah(SHIPPED))
+@pytest.mark.parametrize("task", _slow_for(SHIPPED))
 def test_shipped_demos_are_real_transitions(task):
     """From recorded qpos/qvel, the recorded action gives the recorded reward and next state."""
     d = demos.load(task)
@@ -132,8 +134,7 @@ SHIPPED_EXPERTS = [t for t in SHIPPED if (__import__("ganmpc_jax.experts").exper
 
 
 @pytest.mark.skipif(not SHIPPED_EXPERTS, reason="no demonstrator shipped yet")
-@pytest.mark.parametrize("task", [pytest.param(t, marks=pytest.mark.slow) if t == "cartpole" else t
-                                  for t in _slow_cheetah(SHIPPED_EXPERTS)])  # cartpole's twin: ~35 s, -m slow
+@pytest.mark.parametrize("task", _slow_for(SHIPPED_EXPERTS, heavy=("cheetah", "cartpole")))
 def test_shipped_expert_reproduces_a_recorded_return(task):
     from ganmpc_jax import experts
 
