@@ -5,8 +5,8 @@ the cache makes every compile after the first one cheap. pytest-xdist's workers 
 addopts) inherit the controller's cache folder through GANMPC_TEST_JAX_CACHE, so they share it.
 
 The suite's time is compiling, not running, tiny programs: XLA's backend (LLVM) optimisation is
-turned down for it (`--xla_backend_optimization_level=0`: 22-31% less time on the two test files
-measured, bench_notes/session9). Most tests compare results computed within one setting; those that
+turned down for it (`--xla_backend_optimization_level=0`: tests/test_sweep.py 179 -> 123 s, run back to
+back on one core; bench_notes/session9). Most tests compare results computed within one setting; those that
 compare with figures made at the default level (the shipped experts' recorded returns, the
 dm_control parity) pass with it within their tolerances. Set XLA_FLAGS yourself to override.
 """
