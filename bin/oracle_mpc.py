@@ -1,0 +1,186 @@
+#!/usr/bin/env python
+"""How far can the MPC get when nothing is learned? The pendulum planner with the true physics.
+
+GAN-MPC's closed loop on pendulum stands on three learned parts: the imitator's dynamics model,
+the demonstrator's transition (BC action through a demonstrator-dynamics model, for the ``flow``
+stage cost) and the BC initial guess. This script swaps all three for exact ones and keeps the
+rest of the planner as the tables run it (iLQR with box limits, ``flow`` stage cost, effort
+penalty, receding horizon, the same evaluation protocol):
+
+  * the imitator's dynamics: one step of the imitator's own physics (MuJoCo's Euler step written
+    out with the variant's constants, checked against the MJX env at start-up);
+  * the demonstrator's transition from a state: one step of the demonstrator's physics under
+    the shipped demonstrator's own action (the brax SAC expert that recorded the demonstrations);
+  * the initial guess: that expert's actions rolled through the imitator's true dynamics;
+  * no learned terminal term (``gamma`` 0).
+
+So a shortfall here is the planner's (its cost, horizon and iterations), not the models'. Variants:
+
+  * ``expert``       the demonstrator's policy in the imitator's body (a perfect BC);
+  * ``oracle``       the MPC above, with the config's horizon and iLQR budget (``--set`` changes
+                     them, e.g. ``horizon=30,ilqr_iterations=20``).
+
+Rolled out on the evaluation key of training seed ``--seed`` (default 100, a tuning seed:
+``PRNGKey(1_000_100)``, the initial states that ``ganmpc-jax sweep --first-seed 100`` evaluates on, so
+that the learned imitators' sweep records compare episode by episode; the tables use seeds 0-2);
+``--key`` sets another key. One JSON line per variant:
+
+    python bin/oracle_mpc.py --physics pole_mass=3 --episodes 8
+    python bin/oracle_mpc.py --physics pole_mass=3 --episodes 8 --variants oracle --set horizon=30
+
+Pendulum only: its observation ``(cos q, sin q, qdot)`` maps back to MuJoCo's state exactly.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import time
+
+import jax
+import jax.numpy as jnp
+import mujoco
+import numpy as np
+
+from ganmpc_jax import config as cfg_lib, demos as demos_lib, envs, experts
+from ganmpc_jax.agent import MPCParams, make_models
+from ganmpc_jax.envs.base import edit_model, load_model
+from ganmpc_jax.envs.pendulum import TASK as PENDULUM
+from ganmpc_jax.evaluate import eval_seed
+from ganmpc_jax.models.cost import CostConfig, make_cost
+from ganmpc_jax.normalize import fit_stats, fit_transition_stats
+from ganmpc_jax.train import compiled, demo_data
+
+
+def pendulum_constants(**physics):
+    """The pendulum variant's constants, read from its compiled MuJoCo model: ``(I, b, d, g, h)``
+    with joint-space inertia ``I``, gravity torque ``b sin q``, damping ``d``, gear ``g``, timestep ``h``."""
+    model = edit_model(PENDULUM, load_model(PENDULUM.xml), **physics)
+    data = mujoco.MjData(model)
+    data.qpos[:] = np.pi / 2
+    mujoco.mj_forward(model, data)
+    inertia = np.zeros((1, 1))
+    mujoco.mj_fullM(model, data, inertia)  # mujoco 4: (m, d, dst)
+    return (float(inertia[0, 0]), float(data.qfrc_bias[0]), float(model.dof_damping[0]),
+            float(model.actuator_gear[0, 0]), float(model.opt.timestep))
+
+
+def true_step(constants):
+    """``f(obs (3,), action (1,)) -> next obs``: MuJoCo's Euler step of the pendulum (damping
+    implicit, as mj_Euler integrates it) written out, since differentiating MJX's step twice in
+    every iLQR stage compiles for tens of minutes on CPU. Checked against the MJX env by
+    :func:`check_true_step`."""
+    inertia, bias, damping, gear, h = constants
+
+    def f(x, u):
+        q = jnp.arctan2(x[1], x[0])
+        qd = x[2]
+        qacc = (gear * jnp.clip(u[0], -1.0, 1.0) - bias * jnp.sin(q) - damping * qd) / (inertia + h * damping)
+        qd1 = qd + h * qacc
+        q1 = q + h * qd1
+        return jnp.stack([jnp.cos(q1), jnp.sin(q1), qd1])
+
+    return f
+
+
+def check_true_step(env, physics, f, key, num=256):
+    """Largest gap between ``f`` and one MJX env step, over random states and actions."""
+    kq, kv, ku = jax.random.split(key, 3)
+    q = jax.random.uniform(kq, (num, 1), minval=-np.pi, maxval=np.pi)
+    qd = jax.random.uniform(kv, (num, 1), minval=-8.0, maxval=8.0)
+    u = jax.random.uniform(ku, (num, 1), minval=-1.0, maxval=1.0)
+
+    def one(q, qd, u):
+        s = env.reset_to(q, qd, physics=physics)
+        return env.step(s, u, physics=physics).obs, f(s.obs, u)
+
+    mjx_next, ours = jax.jit(jax.vmap(one))(q, qd, u)
+    return float(jnp.max(jnp.abs(mjx_next - ours)))
+
+
+def oracle_models(config, physics_imitator: dict, expert_fn, delta_std):
+    """``config``'s models with the dynamics, the flow target and the guess replaced by exact ones."""
+    models = make_models(config)
+    env = models.env
+    f_imitator, f_demo = true_step(pendulum_constants(**physics_imitator)), true_step(pendulum_constants())
+
+    def flow_fn(x, u, _params):
+        want = f_demo(x, expert_fn(x))
+        return (f_imitator(x, u) - want) / delta_std, want
+
+    dynamics = models.dynamics._replace(apply=lambda _p, x, u: f_imitator(x, u),
+                                        dynamics=lambda x, u, _t, _p: f_imitator(x, u))
+    policy = models.policy._replace(apply=lambda _p, x: expert_fn(x))
+    n, m = env.observation_size, env.action_size
+    cost = make_cost(CostConfig(n, m, config.horizon, config.cost_hidden, config.activation,
+                                out_init_scale=float(config.cost_init_scale), stage="flow"), flow_fn=flow_fn)
+    return models._replace(dynamics=dynamics, policy=policy, cost=cost)
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    p.add_argument("--physics", default="pole_mass=3", help="the imitator, e.g. pole_mass=3")
+    p.add_argument("--seed", type=int, default=100, help="tuning seed (>= 100; the tables use 0..2)")
+    p.add_argument("--key", type=int, help="evaluation PRNG key (default: the seed's, 1_000_000 + seed)")
+    p.add_argument("--episodes", type=int, default=8)
+    p.add_argument("--length", type=int, default=1000)
+    p.add_argument("--set", default="", help="config overrides, e.g. horizon=30,ilqr_iterations=20")
+    p.add_argument("--variants", default="expert,oracle")
+    p.add_argument("--out", help="append the JSON lines to this file too")
+    args = p.parse_args()
+    variants = args.variants.split(",")
+    unknown = [v for v in variants if v not in ("expert", "oracle")]
+    if unknown:
+        raise SystemExit(f"--variants: unknown {unknown}; allowed: expert, oracle")
+
+    task = "pendulum"
+    physics = {k: float(v) for k, v in (item.split("=") for item in filter(None, args.physics.split(",")))}
+    overrides = {}
+    for item in filter(None, args.set.split(",")):
+        k, v = item.split("=")
+        d0 = getattr(cfg_lib.TrainConfig(), k, 0.0)
+        overrides[k] = v if isinstance(d0, str) else type(d0)(float(v))
+    config, hparams = cfg_lib.resolve(task, "gan-mpc", "paper", {**overrides, "stage_cost": "flow"})
+    demos = demos_lib.load(task)
+    data = demo_data(demos, config)
+    n = data.obs.shape[-1]
+    obs_flat, next_flat = data.obs[:, :-1].reshape(-1, n), data.obs[:, 1:].reshape(-1, n)
+    delta_std = fit_transition_stats(obs_flat, next_flat).delta.std  # the flow cost's unit, as in training
+    expert_fn = experts.load(experts.shipped_path(task)).policy()
+    physics_params = envs.physics_params(task, **physics)
+    demo_ret = float(data.demo_return)
+    key = jax.random.PRNGKey(eval_seed(args.seed) if args.key is None else args.key)
+
+    models = oracle_models(config, physics, expert_fn, delta_std)
+    for name, phys, params in (("imitator", physics, physics_params), ("demonstrator", {}, envs.physics_params(task))):
+        gap = check_true_step(models.env, params, true_step(pendulum_constants(**phys)), jax.random.PRNGKey(1))
+        print(json.dumps(dict(check=f"written-out step vs MJX, {name}", max_abs_gap=gap)), flush=True)
+        if gap > 1e-3:
+            raise SystemExit(f"the written-out {name} step differs from MJX's by {gap}")
+    learned = models.cost.init(jax.random.PRNGKey(args.seed))
+    policy = MPCParams(dyn=None, cost=learned, bc=None, ns=None, obs_stats=fit_stats(obs_flat),
+                       gamma=jnp.float32(0.0), action_weight=jnp.float32(hparams.action_weight),
+                       dyn_demo=None)
+    bc_models = models._replace(config=dataclasses.replace(config, algo="bc"))
+
+    for variant in variants:
+        t0 = time.time()
+        fn = compiled(bc_models if variant == "expert" else models).evaluate
+        returns = np.asarray(fn(key, policy, physics_params, args.episodes, args.length))
+        rec = dict(variant=variant, physics=physics, horizon=config.horizon,
+                   ilqr_iterations=config.ilqr_iterations, action_weight=float(hparams.action_weight),
+                   mean=float(returns.mean()), relative=float(returns.mean() / demo_ret),
+                   returns=returns.round(1).tolist(), seed=args.seed,
+                   key=eval_seed(args.seed) if args.key is None else args.key, episodes=args.episodes,
+                   length=args.length, wall_s=round(time.time() - t0, 1), overrides=overrides,
+                   device=str(jax.devices()[0].device_kind), jax=jax.__version__)
+        line = json.dumps(rec)
+        print(line, flush=True)
+        if args.out:
+            with open(args.out, "a") as fh:
+                fh.write(line + "\n")
+
+
+if __name__ == "__main__":
+    main()
