@@ -14,6 +14,8 @@ import pathlib
 from typing import Any
 
 import jax
+import jax.numpy as jnp
+import numpy as np
 import orbax.checkpoint as ocp
 
 
@@ -50,7 +52,10 @@ def restore(directory: str | pathlib.Path, like: Any, step: int | None = None) -
       step: which checkpoint; default the newest.
 
     Returns:
-      ``(step, state)``.
+      ``(step, state)``. The state's arrays are uncommitted, like those a fresh ``init`` returns:
+      orbax hands back arrays committed to a device, and ``jit`` keys its caches (in memory and
+      on disk) on committedness, so a resumed run's first step would otherwise be compiled again
+      (71.6 s against 0.004 s for the tests' tiny CLI run, measured 2026-12-16 on the 2-core CPU).
 
     Raises:
       CheckpointError: no checkpoint there, or it does not match ``like``.
@@ -71,4 +76,11 @@ def restore(directory: str | pathlib.Path, like: Any, step: int | None = None) -
                 "from another version? Rerun it with this one.)")
         raise CheckpointError(f"cannot restore checkpoint {step} from {directory}: {type(e).__name__}: "
                               f"{text[:600]}") from None
-    return int(step), state
+    return int(step), jax.tree.map(_uncommitted, state)
+
+
+def _uncommitted(x: Any) -> Any:
+    """``x`` as an uncommitted array on the default device (non-arrays and typed keys unchanged)."""
+    if not isinstance(x, jax.Array) or jax.dtypes.issubdtype(x.dtype, jax.dtypes.prng_key):
+        return x
+    return jnp.asarray(np.asarray(x))
