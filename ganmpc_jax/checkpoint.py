@@ -52,10 +52,11 @@ def restore(directory: str | pathlib.Path, like: Any, step: int | None = None) -
       step: which checkpoint; default the newest.
 
     Returns:
-      ``(step, state)``. The state's arrays are uncommitted, like those a fresh ``init`` returns:
-      orbax hands back arrays committed to a device, and ``jit`` keys its caches (in memory and
-      on disk) on committedness, so a resumed run's first step would otherwise be compiled again
-      (71.6 s against 0.004 s for the tests' tiny CLI run, measured 2026-12-16 on the 2-core CPU).
+      ``(step, state)``. The state's arrays are uncommitted, like those a fresh ``init`` returns.
+      Orbax hands back arrays committed to a device, and those lower to another program
+      (``jit(...).lower(state)``, as the CLI compiles its step ahead of time), so neither the
+      in-memory nor the persistent compilation cache would hit: a resumed run compiled its step
+      again (71.6 s against 0.004 s for the tests' tiny CLI run, 2026-12-16, 2-core CPU).
 
     Raises:
       CheckpointError: no checkpoint there, or it does not match ``like``.
