@@ -44,6 +44,7 @@ import mujoco
 import numpy as np
 
 from ganmpc_jax import config as cfg_lib, demos as demos_lib, envs, experts
+from ganmpc_jax.cli import CliError, _parse_set as parse_set
 from ganmpc_jax.agent import MPCParams, make_models
 from ganmpc_jax.envs.base import edit_model, load_model
 from ganmpc_jax.envs.pendulum import TASK as PENDULUM
@@ -99,11 +100,11 @@ def check_true_step(env, physics, f, key, num=256):
     return float(jnp.max(jnp.abs(mjx_next - ours)))
 
 
-def oracle_models(config, physics_imitator: dict, expert_fn, delta_std):
-    """``config``'s models with the dynamics, the flow target and the guess replaced by exact ones."""
+def oracle_models(config, f_imitator, f_demo, expert_fn, delta_std):
+    """``config``'s models with the dynamics, the flow target and the guess replaced by exact ones:
+    ``f_imitator`` and ``f_demo`` are :func:`true_step` functions of the two bodies."""
     models = make_models(config)
     env = models.env
-    f_imitator, f_demo = true_step(pendulum_constants(**physics_imitator)), true_step(pendulum_constants())
 
     def flow_fn(x, u, _params):
         want = f_demo(x, expert_fn(x))
@@ -136,11 +137,10 @@ def main():
 
     task = "pendulum"
     physics = {k: float(v) for k, v in (item.split("=") for item in filter(None, args.physics.split(",")))}
-    overrides = {}
-    for item in filter(None, args.set.split(",")):
-        k, v = item.split("=")
-        d0 = getattr(cfg_lib.TrainConfig(), k, 0.0)
-        overrides[k] = v if isinstance(d0, str) else type(d0)(float(v))
+    try:
+        overrides = parse_set(args.set, hparams=True)  # the CLI's --set: its keys and value checks
+    except CliError as e:
+        raise SystemExit(str(e)) from None
     config, hparams = cfg_lib.resolve(task, "gan-mpc", "paper", {**overrides, "stage_cost": "flow"})
     demos = demos_lib.load(task)
     data = demo_data(demos, config)
@@ -150,11 +150,13 @@ def main():
     expert_fn = experts.load(experts.shipped_path(task)).policy()
     physics_params = envs.physics_params(task, **physics)
     demo_ret = float(data.demo_return)
-    key = jax.random.PRNGKey(eval_seed(args.seed) if args.key is None else args.key)
+    key_seed = eval_seed(args.seed) if args.key is None else args.key
+    key = jax.random.PRNGKey(key_seed)
 
-    models = oracle_models(config, physics, expert_fn, delta_std)
-    for name, phys, params in (("imitator", physics, physics_params), ("demonstrator", {}, envs.physics_params(task))):
-        gap = check_true_step(models.env, params, true_step(pendulum_constants(**phys)), jax.random.PRNGKey(1))
+    f_imitator, f_demo = true_step(pendulum_constants(**physics)), true_step(pendulum_constants())
+    models = oracle_models(config, f_imitator, f_demo, expert_fn, delta_std)
+    for name, f, params in (("imitator", f_imitator, physics_params), ("demonstrator", f_demo, envs.physics_params(task))):
+        gap = check_true_step(models.env, params, f, jax.random.PRNGKey(1))
         print(json.dumps(dict(check=f"written-out step vs MJX, {name}", max_abs_gap=gap)), flush=True)
         if gap > 1e-3:
             raise SystemExit(f"the written-out {name} step differs from MJX's by {gap}")
@@ -172,7 +174,7 @@ def main():
                    ilqr_iterations=config.ilqr_iterations, action_weight=float(hparams.action_weight),
                    mean=float(returns.mean()), relative=float(returns.mean() / demo_ret),
                    returns=returns.round(1).tolist(), seed=args.seed,
-                   key=eval_seed(args.seed) if args.key is None else args.key, episodes=args.episodes,
+                   key=key_seed, episodes=args.episodes,
                    length=args.length, wall_s=round(time.time() - t0, 1), overrides=overrides,
                    device=str(jax.devices()[0].device_kind), jax=jax.__version__)
         line = json.dumps(rec)
