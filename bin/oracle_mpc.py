@@ -18,7 +18,18 @@ So a shortfall here is the planner's (its cost, horizon and iterations), not the
 
   * ``expert``       the demonstrator's policy in the imitator's body (a perfect BC);
   * ``oracle``       the MPC above, with the config's horizon and iLQR budget (``--set`` changes
-                     them, e.g. ``horizon=30,ilqr_iterations=20``).
+                     them, e.g. ``horizon=30,ilqr_iterations=20``);
+  * ``oracle-value`` the same plus a terminal cost ``w (1 - V(x_H))`` from the demonstrator's
+                     discounted reward-to-go ``V`` (a small MLP regressed on the demonstrations'
+                     rewards, discount ``--value-discount``, scaled to [0, 1]; ``w`` from
+                     ``--value-weight``, a list runs each). A diagnostic, not the method: the
+                     method never reads a reward. It asks whether a terminal cost that knows what
+                     lies past the horizon can lift the planner, i.e. what the terminal slot that
+                     GAN-MPC trains could hold at best;
+  * ``oracle-density`` the same with a reward-free ``V``: the "reward" is the demonstrator's own
+                     state density (a Gaussian kernel, bandwidth ``--density-bandwidth`` in
+                     normalised units, scaled to a maximum of 1), so ``V`` values states from
+                     which the demonstrator soon spends its time where it spends most of it.
 
 Rolled out on the evaluation key of training seed ``--seed`` (default 100, a tuning seed:
 ``PRNGKey(1_000_100)``, the initial states that ``ganmpc-jax sweep --first-seed 100`` evaluates on, so
@@ -38,10 +49,12 @@ import dataclasses
 import json
 import time
 
+import flax.linen as nn
 import jax
 import jax.numpy as jnp
 import mujoco
 import numpy as np
+import optax
 
 from ganmpc_jax import config as cfg_lib, demos as demos_lib, envs, experts
 from ganmpc_jax.cli import CliError, _parse_set as parse_set
@@ -119,6 +132,79 @@ def oracle_models(config, f_imitator, f_demo, expert_fn, delta_std):
     return models._replace(dynamics=dynamics, policy=policy, cost=cost)
 
 
+class _Value(nn.Module):
+    @nn.compact
+    def __call__(self, x):
+        x = x * jnp.array([1.0, 1.0, 1.0 / 8.0])  # (cos, sin, qdot / qdot's scale)
+        for _ in range(2):
+            x = nn.tanh(nn.Dense(128)(x))
+        return nn.Dense(1)(x)[0]
+
+
+def demo_density(demos, bandwidth, key, refs=5000):
+    """``(N, T)``: a Gaussian kernel density of the demonstrator's states at each recorded state
+    (normalised coordinates, ``refs`` reference states drawn from the demonstrations), scaled so
+    that its largest value is 1. Reward-free: it reads states only."""
+    obs = np.asarray(demos.obs[:, :-1], np.float64)
+    n, t, d = obs.shape
+    flat = obs.reshape(-1, d)
+    mean, std = flat.mean(0), flat.std(0) + 1e-6
+    z = (flat - mean) / std
+    ref = z[np.asarray(jax.random.choice(key, z.shape[0], (min(refs, z.shape[0]),), replace=False))]
+    dens = np.concatenate([np.exp(-((c[:, None, :] - ref[None]) ** 2).sum(-1) / (2 * bandwidth**2)).mean(1)
+                           for c in np.array_split(z, 50)])
+    return (dens / dens.max()).reshape(n, t)
+
+
+def fit_demo_value(demos, discount, key, rewards=None, steps=3000, batch=1024):
+    """``V(obs) -> ()``: the demonstrator's discounted reward-to-go in units of ``1 / (1 - discount)``,
+    regressed on the recorded demonstrations (states whose tail of the episode leaves
+    ``discount ** k < 0.02`` unseen); ``rewards (N, T)`` replaces the recorded rewards.
+    Returns ``(V, rmse on a held-out 10% of demonstrations)``."""
+    rewards = np.asarray(demos.rewards if rewards is None else rewards, np.float64)
+    n, t = rewards.shape
+    togo = np.zeros_like(rewards)
+    acc = np.zeros(n)
+    for i in range(t - 1, -1, -1):
+        acc = rewards[:, i] + discount * acc
+        togo[:, i] = acc
+    keep = t - int(np.ceil(np.log(0.02) / np.log(discount)))
+    if keep < 1:
+        raise SystemExit(f"--value-discount {discount}: its horizon is longer than the {t}-step demonstrations")
+    obs = np.asarray(demos.obs[:, :keep], np.float32)
+    target = (togo[:, :keep] * (1.0 - discount)).astype(np.float32)
+    held = max(1, n // 10)
+    x_tr, y_tr = jnp.asarray(obs[held:].reshape(-1, 3)), jnp.asarray(target[held:].reshape(-1))
+    x_te, y_te = jnp.asarray(obs[:held].reshape(-1, 3)), jnp.asarray(target[:held].reshape(-1))
+    net = _Value()
+    params = net.init(key, jnp.zeros(3))
+    opt = optax.adam(1e-3)
+    state = opt.init(params)
+    apply = jax.vmap(net.apply, in_axes=(None, 0))
+
+    @jax.jit
+    def step(params, state, k):
+        i = jax.random.randint(k, (batch,), 0, x_tr.shape[0])
+        loss, g = jax.value_and_grad(lambda p: jnp.mean((apply(p, x_tr[i]) - y_tr[i]) ** 2))(params)
+        upd, state = opt.update(g, state)
+        return optax.apply_updates(params, upd), state, loss
+
+    for k in jax.random.split(key, steps):
+        params, state, _ = step(params, state, k)
+    rmse = float(jnp.sqrt(jnp.mean((apply(params, x_te) - y_te) ** 2)))
+    return (lambda x: net.apply(params, x)), rmse
+
+
+def with_terminal_value(models, value_fn, weight):
+    """``models`` with ``weight * (1 - V(x_T))`` added to the MPC cost at the terminal call."""
+    base, horizon = models.cost, models.config.horizon
+
+    def cost(x, u, t, params):
+        return base.cost(x, u, t, params) + jnp.where(t == horizon, weight * (1.0 - value_fn(x)), 0.0)
+
+    return models._replace(cost=base._replace(cost=cost))
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     p.add_argument("--physics", default="pole_mass=3", help="the imitator, e.g. pole_mass=3")
@@ -128,12 +214,23 @@ def main():
     p.add_argument("--length", type=int, default=1000)
     p.add_argument("--set", default="", help="config overrides, e.g. horizon=30,ilqr_iterations=20")
     p.add_argument("--variants", default="expert,oracle")
+    p.add_argument("--value-weight", default="10", help="oracle-value: terminal weights, e.g. 10,100")
+    p.add_argument("--value-discount", type=float, default=0.99, help="oracle-value: V's discount")
+    p.add_argument("--density-bandwidth", type=float, default=0.3, help="oracle-density: the kernel's width")
     p.add_argument("--out", help="append the JSON lines to this file too")
     args = p.parse_args()
     variants = args.variants.split(",")
-    unknown = [v for v in variants if v not in ("expert", "oracle")]
+    unknown = [v for v in variants if v not in ("expert", "oracle", "oracle-value", "oracle-density")]
     if unknown:
-        raise SystemExit(f"--variants: unknown {unknown}; allowed: expert, oracle")
+        raise SystemExit(f"--variants: unknown {unknown}; allowed: expert, oracle, oracle-value, oracle-density")
+    try:
+        value_weights = [float(w) for w in args.value_weight.split(",")]
+    except ValueError:
+        raise SystemExit(f"--value-weight: expected numbers separated by commas, got {args.value_weight!r}") from None
+    if not all(np.isfinite(w) and w >= 0 for w in value_weights):
+        raise SystemExit(f"--value-weight: each weight must be finite and >= 0, got {args.value_weight!r}")
+    if not 0.0 < args.value_discount < 1.0:
+        raise SystemExit(f"--value-discount: must be in (0, 1), got {args.value_discount}")
 
     task = "pendulum"
     physics = {k: float(v) for k, v in (item.split("=") for item in filter(None, args.physics.split(",")))}
@@ -166,11 +263,28 @@ def main():
                        dyn_demo=None)
     bc_models = models._replace(config=dataclasses.replace(config, algo="bc"))
 
+    runs = []
     for variant in variants:
+        if variant in ("oracle-value", "oracle-density"):
+            extra = dict(value_discount=args.value_discount)
+            rewards = None
+            if variant == "oracle-density":
+                rewards = demo_density(demos, args.density_bandwidth, jax.random.PRNGKey(args.seed))
+                extra["density_bandwidth"] = args.density_bandwidth
+                # how far the reward-free "reward" agrees with the task's (a check, not an input)
+                extra["density_reward_corr"] = float(np.corrcoef(rewards.ravel(), np.asarray(demos.rewards).ravel())[0, 1])
+            value_fn, rmse = fit_demo_value(demos, args.value_discount, jax.random.PRNGKey(args.seed), rewards)
+            extra["value_rmse"] = rmse
+            print(json.dumps(dict(check=f"{variant}: value fit", **extra)), flush=True)
+            runs += [(variant, with_terminal_value(models, value_fn, w), dict(value_weight=w, **extra))
+                     for w in value_weights]
+        else:
+            runs.append((variant, bc_models if variant == "expert" else models, {}))
+    for variant, run_models, extra in runs:
         t0 = time.time()
-        fn = compiled(bc_models if variant == "expert" else models).evaluate
+        fn = compiled(run_models).evaluate
         returns = np.asarray(fn(key, policy, physics_params, args.episodes, args.length))
-        rec = dict(variant=variant, physics=physics, horizon=config.horizon,
+        rec = dict(variant=variant, **extra, physics=physics, horizon=config.horizon,
                    ilqr_iterations=config.ilqr_iterations, action_weight=float(hparams.action_weight),
                    mean=float(returns.mean()), relative=float(returns.mean() / demo_ret),
                    returns=returns.round(1).tolist(), seed=args.seed,

@@ -25,6 +25,7 @@ from ganmpc_jax.models.discriminator import DiscriminatorConfig, make_discrimina
 from ganmpc_jax.models.dynamics import DynamicsConfig, make_dynamics
 from ganmpc_jax.models.next_state import NextStateConfig, make_next_state
 from ganmpc_jax.models.policy import PolicyConfig, make_policy
+from ganmpc_jax.models.value import ValueConfig, make_value
 from ganmpc_jax.normalize import NormStats
 
 
@@ -42,6 +43,7 @@ class Models(NamedTuple):
     cost: Any
     discriminator: Any
     mask: tuple[float, ...]
+    value: Any = None  # the occupancy value's functions, with ``config.terminal_value > 0``
 
 
 def state_mask(env, config: TrainConfig) -> np.ndarray:
@@ -105,6 +107,9 @@ def _build_models(config: TrainConfig, env) -> Models:
                        flow_fn=flow_fn),
         discriminator=make_discriminator(DiscriminatorConfig(n, config.disc_hidden)),
         mask=tuple(float(v) for v in state_mask(env, config)),  # a tuple keeps Models hashable
+        value=(make_value(ValueConfig(n, discount=float(config.value_discount),
+                                      bandwidth=float(config.value_bandwidth)))
+               if config.terminal_value > 0 else None),
     )
 
 
@@ -119,6 +124,7 @@ class MPCParams(NamedTuple):
     gamma: jax.Array
     action_weight: jax.Array
     dyn_demo: Any = None  # the pre-trained (demonstrator's) dynamics, for stage_cost="flow"
+    value: Any = None  # the occupancy value's parameters, for terminal_value > 0
 
 
 # ------------------------------------------------------------------------------ the MPC
@@ -141,6 +147,14 @@ def make_planner(models: Models) -> Callable[..., Any]:
     cfg = models.config
     H = cfg.horizon
     mask = jnp.asarray(models.mask)
+    cost_fn = models.cost.cost
+    if models.value is not None:  # terminal_value > 0: plus w (1 - V(x_H)) at the terminal call
+        weight, base = float(cfg.terminal_value), models.cost.cost
+
+        def cost_fn(x, u, t, params):
+            cost_params, value_params = params
+            extra = weight * (1.0 - models.value.apply(value_params, x))
+            return base(x, u, t, cost_params) + jnp.where(t == H, extra, 0.0)
 
     def plan(policy: MPCParams, obs: jax.Array, us_guess: jax.Array | None = None, use_guess=True):
         def bc_step(x, _):
@@ -159,7 +173,9 @@ def make_planner(models: Models) -> Callable[..., Any]:
                                        mask=mask, gamma=policy.gamma, action_weight=policy.action_weight,
                                        action_ref=action_ref, flow=flow)
         us_init = us_bc if us_guess is None else jnp.where(use_guess, jax.lax.stop_gradient(us_guess), us_bc)
-        return mpc.ilqr(models.cost.cost, models.dynamics.dynamics, obs, us_init, cost_params, policy.dyn,
+        if models.value is not None:
+            cost_params = (cost_params, jax.lax.stop_gradient(policy.value))
+        return mpc.ilqr(cost_fn, models.dynamics.dynamics, obs, us_init, cost_params, policy.dyn,
                         num_iterations=cfg.ilqr_iterations, u_min=-jnp.ones(models.env.action_size),
                         u_max=jnp.ones(models.env.action_size), cost_tol=cfg.ilqr_cost_tol,
                         line_search_mode=cfg.ilqr_line_search)

@@ -43,6 +43,9 @@ CHOICES: dict[str, tuple[Any, ...]] = {
 }
 
 
+_FLOAT_KEYS = ("terminal_value", "value_discount", "value_bandwidth")  # float settings, checked apart
+
+
 @dataclasses.dataclass(frozen=True)
 class TrainConfig:
     """Static settings of one run (shapes, loop lengths, widths).
@@ -115,6 +118,14 @@ class TrainConfig:
         paper's) or ``relative`` (each state minus the window's first state, so that where a window
         starts, which the generator cannot change, cannot decide the game; meant for
         ``gen_start="replay"``). ``gan-mpc`` only. Ours: ``absolute``.
+      terminal_value: weight ``w`` of an engineered terminal cost ``w (1 - V(x_H))`` from the
+        demonstrator-occupancy value ``V`` (:mod:`ganmpc_jax.models.value`: high where the
+        demonstrator soon spends its time where it spends most of it; read from the
+        demonstrations' states, no reward), added to the MPC cost of every algorithm but ``bc``.
+        ``0`` (the default) leaves it out, as the paper does. Ours, beyond the paper: measured in
+        BENCHMARKS.md ("A terminal cost that knows what lies past the horizon").
+      value_discount / value_bandwidth: that value's discount per step, in ``(0, 1)``, and its
+        kernel width in normalised units, ``> 0`` (read only when ``terminal_value > 0``).
     """
 
     task: str = "pendulum"
@@ -152,6 +163,9 @@ class TrainConfig:
     ilqr_cost_tol: float | None = None
     ilqr_line_search: str = "parallel"
     episode_batching: str = "vmap"
+    terminal_value: float = 0.0
+    value_discount: float = 0.99
+    value_bandwidth: float = 0.3
 
     def __post_init__(self):
         if self.task not in TASKS:
@@ -164,7 +178,7 @@ class TrainConfig:
                 raise ValueError(f"{name} must be one of {shown}, got {getattr(self, name)!r}")
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
-            if f.name in ("task", "algo", "cost_init_scale", "ilqr_cost_tol") or f.name in CHOICES:
+            if f.name in ("task", "algo", "cost_init_scale", "ilqr_cost_tol", *_FLOAT_KEYS) or f.name in CHOICES:
                 continue
             vals = v if isinstance(v, tuple) else (v,)
             zero_ok = f.name in ("n_pre", "n_dyn", "n_mpc", "bc_epochs", "ns_epochs", "disc_steps", "gen_steps")
@@ -182,6 +196,12 @@ class TrainConfig:
         if self.ilqr_cost_tol is not None and not (isinstance(self.ilqr_cost_tol, (int, float))
                                                    and 0.0 < self.ilqr_cost_tol <= 1.0):
             raise ValueError(f"ilqr_cost_tol must be None or lie in (0, 1], got {self.ilqr_cost_tol!r}")
+        for name, ok, allowed in (("terminal_value", lambda v: v >= 0.0, ">= 0"),
+                                  ("value_discount", lambda v: 0.0 < v < 1.0, "in (0, 1)"),
+                                  ("value_bandwidth", lambda v: v > 0.0, "> 0")):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and ok(v)):
+                raise ValueError(f"{name} must be a finite number {allowed}, got {v!r}")
         if self.gen_start == "replay" and self.algo in ("l2-mpc-s", "l2-mpc-sa"):
             raise ValueError(f"gen_start='replay' is for gan-mpc; {self.algo} compares each generated window "
                              "with the demonstrator window it starts from (use gen_start='demo')")

@@ -104,12 +104,13 @@ class TrainState:
     buffer_obs: jax.Array
     buffer_actions: jax.Array
     buffer_count: jax.Array
+    value: Any = None  # the occupancy value (``terminal_value > 0``), fitted at init, then fixed
 
 
 def policy_of(state: TrainState, hparams: HParams) -> MPCParams:
     return MPCParams(state.dyn, state.cost, state.bc, state.ns, state.obs_stats,
                   jnp.asarray(hparams.gamma, jnp.float32), jnp.asarray(hparams.action_weight, jnp.float32),
-                  state.dyn_demo)
+                  state.dyn_demo, state.value)
 
 
 # ------------------------------------------------------------------------- supervised fits
@@ -185,6 +186,21 @@ def init_state(key: jax.Array, models: Models, hparams: HParams, data: DemoData)
         lambda k: (lambda i: losses.StatePairs(obs_flat[i], next_flat[i]))(sample_demo(k)),
         k_ns_fit, cfg.ns_epochs * _steps_per_epoch(demo_count, B))
 
+    value = None
+    if models.value is not None:  # its keys are folded from ``key`` so that the others stay as they were
+        k_value, k_value_fit, k_value_refs = jax.random.split(jax.random.fold_in(key, 7), 3)
+        targets = models.value.targets(k_value_refs, data.obs, obs_stats).reshape(-1)
+        states = data.obs.reshape(-1, n)
+        value = models.value.init(k_value, obs_stats)
+        value_optim = losses.make_optimizer(hparams.lr_ns, hparams.clip)
+
+        def value_loss(p, i):
+            pred = jax.vmap(models.value.apply, in_axes=(None, 0))(p, states[i])
+            return jnp.mean((pred - targets[i]) ** 2), None
+
+        value, _, _ = _fit(value_loss, value, value_optim, value_optim.init(value),
+                           lambda k: jax.random.randint(k, (B,), 0, states.shape[0]), k_value_fit,
+                           cfg.ns_epochs * _steps_per_epoch(states.shape[0], B))
     cost = models.cost.init(k_cost)
     disc = models.discriminator.init(k_disc, obs_stats, jnp.asarray(models.mask))
     gan_optim = losses.make_optimizer(hparams.lr, hparams.clip)
@@ -195,7 +211,7 @@ def init_state(key: jax.Array, models: Models, hparams: HParams, data: DemoData)
         bc=bc, ns=ns, obs_stats=obs_stats,
         buffer_obs=jnp.zeros((R, cfg.traj_len + 1, n), jnp.float32),
         buffer_actions=jnp.zeros((R, cfg.traj_len, m), jnp.float32),
-        buffer_count=jnp.int32(0))
+        buffer_count=jnp.int32(0), value=value)
 
 
 # ------------------------------------------------------------------------ one iteration

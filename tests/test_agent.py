@@ -136,3 +136,34 @@ def test_settings_layer_paper_then_ours_then_preset():
     assert (lit.stage_cost, lit.mpc_guess, lit.ilqr_cost_tol, lit.ilqr_line_search) == ("track", "bc", None, "parallel")
     over, _ = config_lib.resolve("pendulum", "gan-mpc", "paper", {"stage_cost": "track"})
     assert over.stage_cost == "track"
+
+
+@pytest.mark.slow  # its own init and planner compiles (~100 s on one CPU core): outside CI's fast step
+def test_terminal_value_is_fitted_at_init_and_pulls_the_plan_towards_it(pendulum_demo_file):
+    """``terminal_value > 0``: init fits the occupancy value to its targets, and the MPC's plan ends
+    where that value is higher than where its BC guess ends (the term is the plan's end cost)."""
+    cfg, hp = config_lib.resolve("pendulum", "gan-mpc", "smoke",
+                                 dict(TINY, ilqr_iterations=10, ns_epochs=5, terminal_value=50.0))
+    models = make_models(cfg)
+    data = demo_data(demos.load("pendulum", pendulum_demo_file), cfg)
+    state = jax.jit(lambda k: init_state(k, models, hp, data))(jax.random.PRNGKey(0))
+    policy = policy_of(state, hp)
+    assert policy.value is not None
+    value = jax.vmap(models.value.apply, in_axes=(None, 0))
+    states = data.obs.reshape(-1, data.obs.shape[-1])
+    targets = models.value.targets(jax.random.split(jax.random.fold_in(jax.random.PRNGKey(0), 7), 3)[2],
+                                   data.obs, state.obs_stats).reshape(-1)
+    assert np.corrcoef(np.asarray(value(policy.value, states)), np.asarray(targets))[0, 1] > 0.8
+
+    plan = jax.jit(jax.vmap(lambda x: make_planner(models)(policy, x)))
+    starts = data.obs[:, 0]
+    result = plan(starts)
+
+    def guess_end(x):
+        def step(x, _):
+            return models.dynamics.apply(policy.dyn, x, models.policy.apply(policy.bc, x)), None
+        return jax.lax.scan(step, x, None, length=cfg.horizon)[0]
+
+    v_plan = value(policy.value, result.xs[:, -1])
+    v_guess = value(policy.value, jax.vmap(guess_end)(starts))
+    assert np.all(np.asarray(v_plan) >= np.asarray(v_guess) - 1e-4) and float(jnp.sum(v_plan - v_guess)) > 0

@@ -368,3 +368,34 @@ def test_action_penalty_measures_departure_from_its_reference():
                                    0.1 * (float(jnp.sum((u - ref[t]) ** 2)) - float(jnp.sum(u**2))), rtol=1e-5, atol=1e-7)
     with pytest.raises(ValueError, match="action_ref"):
         model.terms(x, u, jnp.int32(0), params._replace(action_ref=jnp.zeros((T + 1, M))))
+
+
+def test_occupancy_value_targets_match_a_direct_computation():
+    """Kernel density of the demonstrations' states (every state a reference), max-scaled, then the
+    discounted occupancy-to-go along each demonstration with its tail taken as staying put."""
+    from ganmpc_jax.models.value import ValueConfig, make_value
+
+    rng = np.random.default_rng(0)
+    obs = rng.normal(size=(3, 7, 2)).astype(np.float32)
+    stats = fit_stats(jnp.asarray(obs.reshape(-1, 2)))
+    cfg = ValueConfig(2, hidden=(8,), discount=0.9, bandwidth=0.7, refs=10_000)  # refs >= states: all of them
+    got = np.asarray(make_value(cfg).targets(jax.random.PRNGKey(0), jnp.asarray(obs), stats))
+    z = (obs.reshape(-1, 2) - np.asarray(stats.mean)) / np.asarray(stats.std)
+    rho = np.exp(-((z[:, None] - z[None]) ** 2).sum(-1) / (2 * 0.7**2)).mean(1)
+    rho = (rho / rho.max()).reshape(3, 7)
+    want = np.zeros_like(rho)
+    acc = rho[:, -1] / (1 - 0.9)
+    want[:, -1] = acc
+    for t in range(5, -1, -1):
+        acc = rho[:, t] + 0.9 * acc
+        want[:, t] = acc
+    np.testing.assert_allclose(got, (1 - 0.9) * want, rtol=1e-4, atol=1e-5)
+    assert got.max() <= 1.0 + 1e-5 and got.min() > 0
+
+
+@pytest.mark.parametrize("bad", [dict(discount=1.0), dict(discount=0.0), dict(bandwidth=0.0), dict(refs=0)])
+def test_occupancy_value_config_checks(bad):
+    from ganmpc_jax.models.value import ValueConfig
+
+    with pytest.raises(ValueError, match=next(iter(bad))):
+        ValueConfig(3, **bad)

@@ -185,6 +185,13 @@ def test_replay_starts_are_refused_for_the_l2_baselines():
         config_lib.resolve("pendulum", "gan-mpc", "smoke", {"gen_start": "expert"})
 
 
+@pytest.mark.parametrize("key, bad", [("terminal_value", -1.0), ("terminal_value", float("nan")),
+                                      ("value_discount", 1.0), ("value_bandwidth", 0.0)])
+def test_terminal_value_settings_are_checked(key, bad):
+    with pytest.raises(ValueError, match=key):
+        config_lib.resolve("pendulum", "gan-mpc", "smoke", {key: bad})
+
+
 def test_relative_discriminator_input_is_gan_mpc_only():
     cfg, _ = config_lib.resolve("pendulum", "gan-mpc", "smoke", {"disc_input": "relative"})
     assert cfg.disc_input == "relative"

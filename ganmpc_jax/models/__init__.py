@@ -9,6 +9,7 @@ variable dicts and normaliser statistics), so nothing stateful crosses ``jit``.
   make_next_state     the demonstrator's next-state predictor ``N_Psi`` (the target)
   make_cost           the MPC cost: engineered distance + learned terminal cost
   make_discriminator  the LSTM discriminator over state trajectories
+  make_value          the demonstrator-occupancy value (an optional engineered terminal cost; ours)
 """
 
 from ganmpc_jax.models.cost import (
@@ -35,6 +36,7 @@ from ganmpc_jax.models.next_state import (
     make_next_state,
 )
 from ganmpc_jax.models.policy import PolicyConfig, PolicyModel, PolicyParams, make_policy
+from ganmpc_jax.models.value import ValueConfig, ValueModel, ValueParams, make_value
 
 __all__ = [
     "ACTIVATIONS",
@@ -55,10 +57,14 @@ __all__ = [
     "PolicyConfig",
     "PolicyModel",
     "PolicyParams",
+    "ValueConfig",
+    "ValueModel",
+    "ValueParams",
     "bind_cost_params",
     "make_cost",
     "make_discriminator",
     "make_dynamics",
     "make_next_state",
     "make_policy",
+    "make_value",
 ]
