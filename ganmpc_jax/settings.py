@@ -43,7 +43,10 @@ CHOICES: dict[str, tuple[Any, ...]] = {
 }
 
 
-_FLOAT_KEYS = ("terminal_value", "value_discount", "value_bandwidth")  # float settings, checked apart
+# Float settings with their own range checks (name, test, what is allowed), kept out of the integer check.
+_FLOAT_CHECKS = (("terminal_value", lambda v: v >= 0.0, ">= 0"),
+                 ("value_discount", lambda v: 0.0 < v < 1.0, "in (0, 1)"),
+                 ("value_bandwidth", lambda v: v > 0.0, "> 0"))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -178,7 +181,7 @@ class TrainConfig:
                 raise ValueError(f"{name} must be one of {shown}, got {getattr(self, name)!r}")
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
-            if f.name in ("task", "algo", "cost_init_scale", "ilqr_cost_tol", *_FLOAT_KEYS) or f.name in CHOICES:
+            if f.name in ("task", "algo", "cost_init_scale", "ilqr_cost_tol", *(c[0] for c in _FLOAT_CHECKS)) or f.name in CHOICES:
                 continue
             vals = v if isinstance(v, tuple) else (v,)
             zero_ok = f.name in ("n_pre", "n_dyn", "n_mpc", "bc_epochs", "ns_epochs", "disc_steps", "gen_steps")
@@ -196,9 +199,7 @@ class TrainConfig:
         if self.ilqr_cost_tol is not None and not (isinstance(self.ilqr_cost_tol, (int, float))
                                                    and 0.0 < self.ilqr_cost_tol <= 1.0):
             raise ValueError(f"ilqr_cost_tol must be None or lie in (0, 1], got {self.ilqr_cost_tol!r}")
-        for name, ok, allowed in (("terminal_value", lambda v: v >= 0.0, ">= 0"),
-                                  ("value_discount", lambda v: 0.0 < v < 1.0, "in (0, 1)"),
-                                  ("value_bandwidth", lambda v: v > 0.0, "> 0")):
+        for name, ok, allowed in _FLOAT_CHECKS:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and ok(v)):
                 raise ValueError(f"{name} must be a finite number {allowed}, got {v!r}")
