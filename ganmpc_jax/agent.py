@@ -130,6 +130,18 @@ class MPCParams(NamedTuple):
 # ------------------------------------------------------------------------------ the MPC
 
 
+def with_terminal_value(cost: Callable[..., jax.Array], value: Callable[[Any, jax.Array], jax.Array],
+                        weight: float, horizon: int) -> Callable[..., jax.Array]:
+    """``cost`` plus ``weight (1 - value(x))`` at ``t == horizon``; its params are ``(cost's, value's)``."""
+
+    def cost_fn(x, u, t, params):
+        cost_params, value_params = params
+        extra = weight * (1.0 - value(value_params, x))
+        return cost(x, u, t, cost_params) + jnp.where(t == horizon, extra, 0.0)
+
+    return cost_fn
+
+
 def make_planner(models: Models) -> Callable[..., Any]:
     """``plan(policy, obs (n,), us_guess=None, use_guess=True) -> ILQRResult``, the Learnable-MPC
     solve of one state.
@@ -149,12 +161,7 @@ def make_planner(models: Models) -> Callable[..., Any]:
     mask = jnp.asarray(models.mask)
     cost_fn = models.cost.cost
     if models.value is not None:  # terminal_value > 0: plus w (1 - V(x_H)) at the terminal call
-        weight, base = float(cfg.terminal_value), models.cost.cost
-
-        def cost_fn(x, u, t, params):
-            cost_params, value_params = params
-            extra = weight * (1.0 - models.value.apply(value_params, x))
-            return base(x, u, t, cost_params) + jnp.where(t == H, extra, 0.0)
+        cost_fn = with_terminal_value(cost_fn, models.value.apply, float(cfg.terminal_value), H)
 
     def plan(policy: MPCParams, obs: jax.Array, us_guess: jax.Array | None = None, use_guess=True):
         def bc_step(x, _):

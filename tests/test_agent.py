@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from ganmpc_jax import config as config_lib, demos
-from ganmpc_jax.agent import make_generator, make_models, make_planner, make_receding_actor
+from ganmpc_jax import mpc
+from ganmpc_jax.agent import make_generator, make_models, make_planner, make_receding_actor, with_terminal_value
 from ganmpc_jax.models.cost import CostConfig, bind_cost_params, make_cost
 from ganmpc_jax.train import demo_data, init_state, policy_of
 
@@ -136,6 +137,24 @@ def test_settings_layer_paper_then_ours_then_preset():
     assert (lit.stage_cost, lit.mpc_guess, lit.ilqr_cost_tol, lit.ilqr_line_search) == ("track", "bc", None, "parallel")
     over, _ = config_lib.resolve("pendulum", "gan-mpc", "paper", {"stage_cost": "track"})
     assert over.stage_cost == "track"
+
+
+def test_the_terminal_value_enters_the_terminal_cost_only_whether_t_is_constant_or_traced():
+    """``w (1 - V(x_T))`` is added at ``t == T`` alone, with the solver's constant stage times and
+    with traced ones (``vmap`` over ``t``): both trajectory costs are the stage costs plus it."""
+    T, w = 3, 5.0
+    base = lambda x, u, t, p: p * jnp.sum(x**2) + jnp.sum(u**2) + t
+    value = lambda vp, x: jnp.tanh(vp @ x)
+    cost = with_terminal_value(base, value, w, T)
+    xs = jnp.arange(12.0).reshape(T + 1, 3) / 10.0
+    us = jnp.ones((T, 1))
+    params = (2.0, jnp.array([0.3, -0.2, 0.1]))
+    expected = sum(float(base(xs[t], us[t], t, 2.0)) for t in range(T))
+    expected += float(base(xs[T], jnp.zeros(1), T, 2.0)) + w * (1.0 - float(value(params[1], xs[T])))
+    for concrete in (True, False):
+        got = jax.jit(lambda xs, us, c=concrete: mpc.trajectory_cost(cost, xs, us, params, concrete_time=c))(xs, us)
+        np.testing.assert_allclose(float(got), expected, rtol=1e-6)
+    assert float(cost(xs[1], us[1], 1, params)) == pytest.approx(float(base(xs[1], us[1], 1, 2.0)))
 
 
 @pytest.mark.slow  # its own init and planner compiles (~100 s on one CPU core): outside CI's fast step
