@@ -7,8 +7,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from ganmpc_jax import config as config_lib, demos
-from ganmpc_jax import mpc
+from ganmpc_jax import config as config_lib, demos, mpc
 from ganmpc_jax.agent import make_generator, make_models, make_planner, make_receding_actor, with_terminal_value
 from ganmpc_jax.models.cost import CostConfig, bind_cost_params, make_cost
 from ganmpc_jax.train import demo_data, init_state, policy_of
