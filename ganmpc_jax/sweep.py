@@ -47,6 +47,43 @@ def _name(point: dict) -> str:
     return "_".join(parts + [f"s{point['seed']}"])
 
 
+def _rel(mean, std) -> str:
+    return "undefined" if mean is None else f"{mean:.3f} +- {std:.3f}"
+
+
+def _point_means(records: list[dict]) -> list[dict]:
+    """One row per grid point (physics x hyperparameters): its seeds' relative rewards, their mean and
+    the std of the per-seed means (the tables' statistic)."""
+    groups: dict[str, dict] = {}
+    for r in records:
+        key = json.dumps([r["physics"], r["hparams"]], sort_keys=True)
+        g = groups.setdefault(key, dict(physics=r["physics"], hparams=r["hparams"], seeds=[], relative_rewards=[]))
+        g["seeds"].append(r["seed"])
+        g["relative_rewards"].append(r["relative_reward"])
+    for g in groups.values():
+        rels = g["relative_rewards"]
+        known = all(x is not None for x in rels)
+        g["mean"] = float(np.mean(rels)) if known else None
+        g["std"] = float(np.std(rels)) if known else None
+    return list(groups.values())
+
+
+def _summary_md(task, algo, preset, settings, wall, records, point_means) -> str:
+    fixed = ", ".join(f"{k}={v}" for k, v in settings.items()) or "none beyond the preset's"
+    lines = [f"# sweep: {task} {algo}, preset {preset}, {len(records)} runs in {wall:.0f}s", "",
+             f"Fixed settings (`--set`): {fixed}.", "",
+             "| run | physics | hyperparameters | seed | relative reward |", "|---|---|---|---:|---:|"]
+    for r in records:
+        lines.append(f"| {r['name']} | {r['physics'] or 'default'} | {r['hparams'] or 'defaults'} | {r['seed']} "
+                     f"| {_rel(r['relative_reward'], r['relative_std'])} |")
+    lines += ["", "Per grid point, over its seeds (mean +- std of the per-seed means):", "",
+              "| physics | hyperparameters | seeds | relative reward |", "|---|---|---|---:|"]
+    for g in point_means:
+        lines.append(f"| {g['physics'] or 'default'} | {g['hparams'] or 'defaults'} | "
+                     f"{', '.join(map(str, g['seeds']))} | {_rel(g['mean'], g['std'])} |")
+    return "\n".join(lines) + "\n"
+
+
 def run_sweep(task: str, algo: str, points: list[dict], out: pathlib.Path, *, preset: str = "paper",
               overrides: dict | None = None, demos=None, log=lambda s: None, quiet: bool = True) -> list[dict]:
     """Trains and evaluates every grid point in one compiled, vmapped call; writes the folders.
@@ -87,14 +124,11 @@ def run_sweep(task: str, algo: str, points: list[dict], out: pathlib.Path, *, pr
         (folder / "eval.json").write_text(json.dumps(dict(rec, date=date, sweep_wall_s=wall), indent=1, sort_keys=True))
         (folder / "metrics.json").write_text(json.dumps({k: np.asarray(v)[i].tolist() for k, v in metrics.items()}))
         records.append(rec)
-    (out / "summary.json").write_text(json.dumps(dict(task=task, algo=algo, preset=preset, wall_s=wall,
-                                                      device=str(jax.devices()[0].device_kind), date=date,
-                                                      runs=records), indent=1))
-    lines = ["| run | physics | hyperparameters | seed | relative reward |", "|---|---|---|---:|---:|"]
-    for r in records:
-        rel = "undefined" if r["relative_reward"] is None else f"{r['relative_reward']:.3f} +- {r['relative_std']:.3f}"
-        lines.append(f"| {r['name']} | {r['physics'] or 'default'} | {r['hparams'] or 'defaults'} | {r['seed']} | {rel} |")
-    (out / "summary.md").write_text(f"# sweep: {task} {algo}, preset {preset}, {len(records)} runs in {wall:.0f}s\n\n"
-                                    + "\n".join(lines) + "\n")
+    settings = dict(sorted((overrides or {}).items()))
+    point_means = _point_means(records)
+    (out / "summary.json").write_text(json.dumps(dict(task=task, algo=algo, preset=preset, settings=settings,
+                                                      wall_s=wall, device=str(jax.devices()[0].device_kind),
+                                                      date=date, runs=records, points=point_means), indent=1))
+    (out / "summary.md").write_text(_summary_md(task, algo, preset, settings, wall, records, point_means))
     log(f"{len(points)} runs done in {wall:.0f}s")
     return records

@@ -48,6 +48,21 @@ def test_sweep_points_equal_runs_made_one_at_a_time(tmp_path):
     assert json.loads((folder / "eval.json").read_text())["relative_reward"] == pytest.approx(recs[3]["relative_reward"])
     summary = json.loads((tmp_path / "s" / "summary.json").read_text())
     assert len(summary["runs"]) == 4 and "| pole_mass3_lr_bc0.01_s0 |" in (tmp_path / "s" / "summary.md").read_text()
+    assert summary["settings"]["eval_len"] == 10 and len(summary["points"]) == 4  # one seed per point
+
+
+def test_summary_names_fixed_settings_and_averages_each_points_seeds():
+    recs = [dict(name=f"pole_mass{m}_s{s}", physics={"pole_mass": m}, hparams={}, seed=s, relative_reward=r,
+                 relative_std=0.1) for m, s, r in [(1.0, 100, 0.9), (1.0, 101, 1.1), (3.0, 100, 0.2), (3.0, 101, None)]]
+    points = sweep._point_means(recs)
+    assert [p["seeds"] for p in points] == [[100, 101], [100, 101]]
+    assert points[0]["mean"] == pytest.approx(1.0) and points[0]["std"] == pytest.approx(0.1)
+    assert points[1]["mean"] is None  # a seed whose relative reward is undefined leaves the mean undefined
+    md = sweep._summary_md("pendulum", "gan-mpc", "paper", {"terminal_value": 10.0}, 5.0, recs, points)
+    assert "Fixed settings (`--set`): terminal_value=10.0." in md
+    assert "| {'pole_mass': 1.0} | defaults | 100, 101 | 1.000 +- 0.100 |" in md
+    assert "| {'pole_mass': 3.0} | defaults | 100, 101 | undefined |" in md
+    assert "none beyond the preset's" in sweep._summary_md("pendulum", "bc", "paper", {}, 1.0, recs[:1], points[:1])
 
 
 @pytest.mark.parametrize("argv, needle", [
