@@ -588,8 +588,9 @@ def cmd_sweep(args) -> int:
             hp0.replace(**p["hparams"]).validate()
     except ValueError as e:
         raise CliError(str(e)) from None
-    if (args.out / "summary.json").exists():
-        raise CliError(f"{args.out} already holds a sweep; choose another --out")
+    if (args.out / "summary.json").exists() or any((args.out / sweep._name(p) / "config.json").exists() for p in points):
+        raise CliError(f"{args.out} already holds a sweep (or the trained points of one cut short: `ganmpc-jax eval` "
+                       "takes each point's folder); choose another --out")
     _writable_dir(args.out)
     t0 = time.time()
     log = lambda s: print(f"[{time.time() - t0:7.1f}s] {s}", file=sys.stderr, flush=True)  # noqa: E731

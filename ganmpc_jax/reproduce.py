@@ -36,7 +36,7 @@ import numpy as np
 from ganmpc_jax import config as config_lib, demos as demos_lib, envs
 from ganmpc_jax.agent import make_models
 from ganmpc_jax.evaluate import eval_seed, relative_reward
-from ganmpc_jax.train import compiled_grid, demo_data, listening
+from ganmpc_jax.train import compiled_eval_grid, compiled_grid, compiled_train_grid, demo_data, listening
 
 __all__ = ["ALGOS", "Cell", "cells", "label", "run_cell", "reproduce", "write_markdown", "write_chart"]
 
@@ -135,6 +135,26 @@ def run_grid(models, batched: tuple[bool, bool], progress: CellProgress | None, 
         return compiled_grid(models, batched)(*args)
     with listening(progress):
         return jax.block_until_ready(compiled_grid(models, batched, progress=True)(*args))
+
+
+def train_then_evaluate(models, batched: tuple[bool, bool], progress: CellProgress | None, train_keys, eval_keys,
+                        hparams, physics, data, on_trained: Callable[[Any, dict], None] | None = None):
+    """:func:`run_grid`'s runs as two programs, training (:func:`compiled_train_grid`) and then
+    evaluation (:func:`compiled_eval_grid`), with ``on_trained(states, metrics)`` called in between
+    (sweeps save each point's checkpoint there, so a sweep cut short in its evaluation keeps what it
+    trained). Returns ``(returns (G, E), metrics)`` as :func:`run_grid` does."""
+    def both():
+        states, metrics = jax.block_until_ready(
+            compiled_train_grid(models, batched, progress is not None)(train_keys, hparams, physics, data))
+        if on_trained is not None:
+            on_trained(states, metrics)
+        returns = compiled_eval_grid(models, batched, progress is not None)(eval_keys, states, hparams, physics)
+        return jax.block_until_ready(returns), metrics
+
+    if progress is None:
+        return both()
+    with listening(progress):
+        return both()
 
 
 def run_cell(cell: Cell, *, seeds: int, preset: str = "paper", overrides: dict | None = None,

@@ -61,6 +61,9 @@ def load_state(run_dir: str | pathlib.Path, step: int | None = None):
     run_dir = pathlib.Path(run_dir)
     resolved = read_config(run_dir)
     config, hparams, physics = settings_of(resolved)
+    if resolved.get("demos") == "in memory":  # ganmpc_jax.sweep.IN_MEMORY
+        raise RunError(f"{run_dir}: its demonstrations were passed to the sweep in memory, not as a file, so "
+                       "they cannot be loaded again; pass a path (run_sweep(..., demos=PATH)) to keep the run loadable")
     models = make_models(config)
     data = demo_data(demos_lib.load(config.task, resolved.get("demos")), config)
     like = abstract_state(models, hparams, data)

@@ -2,8 +2,12 @@
 
 Only traced values can vary inside one compile: the physics keywords of the task and the
 :class:`~ganmpc_jax.config.HParams` fields. Static settings (shapes, loop lengths) are fixed for a
-sweep; sweep them with separate commands. Every grid point gets a run folder with its resolved
-settings and its evaluation; ``summary.json`` / ``summary.md`` list them all.
+sweep; sweep them with separate commands. Every grid point gets a run folder, laid out as a training
+run's (:mod:`ganmpc_jax.runs`): ``config.json`` (its resolved settings), ``metrics.json`` (each
+metric per iteration), ``checkpoints/<n_mpc>/`` (the trained state, orbax) and ``eval.json``, so
+``ganmpc-jax eval`` / ``render`` and :func:`ganmpc_jax.load_policy` take it. Training and evaluation
+are two compiled programs and the checkpoints are written between them: a sweep stopped during its
+evaluation keeps every trained point. ``summary.json`` / ``summary.md`` list them all.
 
     >>> points = grid({"pole_mass": [1.0, 3.0]}, {"lr": [1e-4, 1e-3]}, seeds=2)   # 8 runs
 """
@@ -20,13 +24,15 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ganmpc_jax import config as config_lib, demos as demos_lib, envs
+from ganmpc_jax import checkpoint, config as config_lib, demos as demos_lib, envs
 from ganmpc_jax.agent import make_models
 from ganmpc_jax.evaluate import eval_seed, relative_reward
-from ganmpc_jax.reproduce import CellProgress, run_grid
+from ganmpc_jax.reproduce import CellProgress, _versions, train_then_evaluate
 from ganmpc_jax.train import demo_data
 
-__all__ = ["grid", "run_sweep"]
+__all__ = ["IN_MEMORY", "grid", "run_sweep"]
+
+IN_MEMORY = "in memory"  # config.json's "demos" for demonstrations passed as a loaded Demos
 
 
 def grid(physics: dict[str, list], hparams: dict[str, list], seeds: int, first_seed: int = 0) -> list[dict]:
@@ -86,26 +92,52 @@ def _summary_md(task, algo, preset, settings, wall, records, point_means) -> str
 
 def run_sweep(task: str, algo: str, points: list[dict], out: pathlib.Path, *, preset: str = "paper",
               overrides: dict | None = None, demos=None, log=lambda s: None, quiet: bool = True) -> list[dict]:
-    """Trains and evaluates every grid point in one compiled, vmapped call; writes the folders.
-    Unless ``quiet``, ``log`` also gets a line per training iteration and evaluation tenth (means
-    over the grid points; :class:`ganmpc_jax.reproduce.CellProgress`).
+    """Trains every grid point in one compiled, vmapped call, saves each point's run folder and
+    checkpoint, then evaluates them all in a second call. Unless ``quiet``, ``log`` also gets a line
+    per training iteration and evaluation tenth (means over the grid points;
+    :class:`ganmpc_jax.reproduce.CellProgress`).
+
+    Args:
+      demos: the demonstrations: ``None`` (the task's shipped set) or an ``.npz`` path, which the
+        run folders record so that :func:`ganmpc_jax.runs.load_state` finds them again. A loaded
+        :class:`~ganmpc_jax.demos.Demos` is taken as well; its folders then cannot be reloaded
+        (``config.json`` says ``"demos": "in memory"``).
 
     Returns:
       One record per point: its physics, hyperparameters, seed, returns, relative reward.
     """
     out = pathlib.Path(out)
     cfg, hp0 = config_lib.resolve(task, algo, preset, overrides)
-    data = demo_data(demos if demos is not None else demos_lib.load(task), cfg)
+    if isinstance(demos, demos_lib.Demos):
+        demos_ref = IN_MEMORY
+    else:
+        demos_ref = None if demos is None else str(demos)
+        demos = demos_lib.load(task, demos)
+    data = demo_data(demos, cfg)
     models = make_models(cfg)
     hps = [hp0.replace(**p["hparams"]).validate() for p in points]
     hp = jax.tree.map(lambda *xs: jnp.stack([jnp.asarray(x, jnp.float32) for x in xs]), *hps)
     physics = envs.stack([envs.physics_params(task, **p["physics"]) for p in points])
     keys = jnp.stack([jax.random.PRNGKey(p["seed"]) for p in points])
     eval_keys = jnp.stack([jax.random.PRNGKey(eval_seed(p["seed"])) for p in points])
+    device = str(jax.devices()[0].device_kind)
     log(f"{len(points)} runs of {task} {algo} in one compiled call ...")
     t0 = time.time()
+
+    def save_trained(states, metrics):  # between the two programs: each point's folder and checkpoint
+        for i, p in enumerate(points):
+            folder = out / _name(p)
+            folder.mkdir(parents=True, exist_ok=True)
+            (folder / "config.json").write_text(json.dumps(dict(
+                config=cfg.to_dict(), hparams=hps[i].to_dict(), physics=p["physics"], seed=p["seed"], preset=preset,
+                demos=demos_ref, versions=_versions(), device=device), indent=1, sort_keys=True))
+            (folder / "metrics.json").write_text(json.dumps({k: np.asarray(v)[i].tolist() for k, v in metrics.items()}))
+            checkpoint.save(folder / "checkpoints", cfg.n_mpc, jax.tree.map(lambda x: x[i], states))
+        log(f"{len(points)} runs trained in {time.time() - t0:.0f}s; checkpoints saved; evaluating ...")
+
     progress = None if quiet else CellProgress("sweep", len(points), cfg.n_mpc, log)
-    returns, metrics = run_grid(models, (True, True), progress, keys, eval_keys, hp, physics, data)
+    returns, metrics = train_then_evaluate(models, (True, True), progress, keys, eval_keys, hp, physics, data,
+                                           on_trained=save_trained)
     returns = np.asarray(returns, np.float64)
     wall = time.time() - t0
     demo = float(data.demo_return)
@@ -116,18 +148,14 @@ def run_sweep(task: str, algo: str, points: list[dict], out: pathlib.Path, *, pr
         rec = dict(name=_name(p), physics=p["physics"], hparams=p["hparams"], seed=p["seed"],
                    mean=float(returns[i].mean()), std=float(returns[i].std()), relative_reward=rel,
                    relative_std=rel_std, returns=returns[i].tolist(), demonstrator_return=demo)
-        folder = out / rec["name"]
-        folder.mkdir(parents=True, exist_ok=True)
-        (folder / "config.json").write_text(json.dumps(dict(
-            config=cfg.to_dict(), hparams=hps[i].to_dict(), physics=p["physics"], seed=p["seed"], preset=preset),
-            indent=1, sort_keys=True))
-        (folder / "eval.json").write_text(json.dumps(dict(rec, date=date, sweep_wall_s=wall), indent=1, sort_keys=True))
-        (folder / "metrics.json").write_text(json.dumps({k: np.asarray(v)[i].tolist() for k, v in metrics.items()}))
+        (out / rec["name"] / "eval.json").write_text(json.dumps(dict(
+            rec, date=date, sweep_wall_s=wall, checkpoint=cfg.n_mpc, eval_seed=eval_seed(p["seed"]),
+            episodes=cfg.eval_episodes, length=cfg.eval_len), indent=1, sort_keys=True))
         records.append(rec)
     settings = dict(sorted((overrides or {}).items()))
     point_means = _point_means(records)
     (out / "summary.json").write_text(json.dumps(dict(task=task, algo=algo, preset=preset, settings=settings,
-                                                      wall_s=wall, device=str(jax.devices()[0].device_kind),
+                                                      wall_s=wall, device=device,
                                                       date=date, runs=records, points=point_means), indent=1))
     (out / "summary.md").write_text(_summary_md(task, algo, preset, settings, wall, records, point_means))
     log(f"{len(points)} runs done in {wall:.0f}s")

@@ -444,6 +444,33 @@ def compiled_grid(models: Models, batched: tuple[bool, bool] = (False, False), p
     return jax.jit(jax.vmap(fn, in_axes=axes))
 
 
+@functools.lru_cache(maxsize=16)
+def compiled_train_grid(models: Models, batched: tuple[bool, bool] = (False, False), progress: bool = False):
+    """``run(train_keys (G,), hparams, physics, data) -> (states, metrics)``: :func:`train` vmapped
+    over G runs, the first half of :func:`compiled_grid` as a program of its own, so that a caller can
+    keep the trained states (checkpoints) before evaluating them with :func:`compiled_eval_grid`.
+    ``batched`` and ``progress``: as for :func:`compiled_grid`."""
+    axes = (0, 0 if batched[0] else None, 0 if batched[1] else None, None)
+    fn = lambda k, hp, ph, data: train(k, models, hp, ph, data, progress=progress)  # noqa: E731
+    return jax.jit(jax.vmap(fn, in_axes=axes))
+
+
+@functools.lru_cache(maxsize=16)
+def compiled_eval_grid(models: Models, batched: tuple[bool, bool] = (False, False), progress: bool = False):
+    """``run(eval_keys (G,), states (G, ...), hparams, physics) -> returns (G, E)``: the paper's
+    evaluation (:func:`evaluate`, ``eval_episodes`` x ``eval_len``) of G trained states, vmapped.
+    With :func:`compiled_train_grid` it gives :func:`compiled_grid`'s returns (the same steps, in
+    two programs; equal to float rounding)."""
+    axes = (0, 0, 0 if batched[0] else None, 0 if batched[1] else None)
+    cfg = models.config
+
+    def fn(ek, state, hp, ph):
+        return evaluate(ek, models, policy_of(state, hp), ph, episodes=cfg.eval_episodes, length=cfg.eval_len,
+                        progress=progress)
+
+    return jax.jit(jax.vmap(fn, in_axes=axes))
+
+
 class Compiled(NamedTuple):
     """Jitted entry points of one configuration (see :func:`compiled`).
 

@@ -26,12 +26,14 @@ def test_grid_is_the_full_product():
 def test_sweep_points_equal_runs_made_one_at_a_time(tmp_path):
     from conftest import record_test_demos
 
-    d = demos.load("cartpole", record_test_demos(tmp_path / "d" / "cartpole.npz", task="cartpole"))
+    demo_file = record_test_demos(tmp_path / "d" / "cartpole.npz", task="cartpole")
+    d = demos.load("cartpole", demo_file)
     pts = sweep.grid({"pole_mass": [1.0, 3.0]}, {"lr_bc": [1e-4, 1e-2]}, seeds=1)
     logs = []  # with progress lines (host callbacks), compared below with a run without them
-    recs = sweep.run_sweep("cartpole", "bc", pts, tmp_path / "s", preset="smoke", overrides=TINY, demos=d,
+    recs = sweep.run_sweep("cartpole", "bc", pts, tmp_path / "s", preset="smoke", overrides=TINY, demos=demo_file,
                            log=logs.append, quiet=False)
     assert sum("sweep: iteration 1/" in s for s in logs) == 1 and sum("sweep: evaluation" in s for s in logs) == 10
+    assert sum("checkpoints saved" in s for s in logs) == 1  # between training and evaluation
     assert len(recs) == 4 and len({r["name"] for r in recs}) == 4
     assert len({round(r["mean"], 6) for r in recs}) > 1  # the grid points really differ
     # One point again, alone (unbatched hyperparameters and physics): the same returns.
@@ -45,6 +47,11 @@ def test_sweep_points_equal_runs_made_one_at_a_time(tmp_path):
     np.testing.assert_allclose(recs[3]["returns"], np.asarray(one)[0], rtol=1e-4, atol=1e-4)
     folder = tmp_path / "s" / recs[3]["name"]
     assert json.loads((folder / "config.json").read_text())["hparams"]["lr_bc"] == pytest.approx(1e-2)
+    # The point's folder is a run folder: `ganmpc-jax eval` restores its checkpoint and, with the
+    # sweep's evaluation seed, gives the sweep's returns again.
+    assert cli.main(["eval", str(folder), "--seed", str(eval_seed(p["seed"]))]) == 0
+    again = json.loads((folder / f"eval-{cfg.n_mpc}-{eval_seed(p['seed'])}-2.json").read_text())
+    np.testing.assert_allclose(again["returns"], recs[3]["returns"], rtol=1e-4, atol=1e-4)
     assert json.loads((folder / "eval.json").read_text())["relative_reward"] == pytest.approx(recs[3]["relative_reward"])
     summary = json.loads((tmp_path / "s" / "summary.json").read_text())
     assert len(summary["runs"]) == 4 and "| pole_mass3_lr_bc0.01_s0 |" in (tmp_path / "s" / "summary.md").read_text()
@@ -77,3 +84,14 @@ def test_sweep_bad_input_is_one_line(argv, needle, capsys, tmp_path):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and needle in err[0], err
     assert not (tmp_path / "w").exists()
+
+
+def test_sweep_never_overwrites_the_trained_points_of_one_cut_short(capsys, tmp_path):
+    point = sweep.grid({"pole_mass": [2.0]}, {}, seeds=1)[0]
+    kept = tmp_path / "w" / sweep._name(point) / "config.json"  # trained, then stopped before its summary
+    kept.parent.mkdir(parents=True)
+    kept.write_text("{}")
+    assert cli.main(["sweep", "--task", "pendulum", "--pole-mass", "2", "--out", str(tmp_path / "w")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "already holds a sweep" in err[0], err
+    assert kept.read_text() == "{}"
