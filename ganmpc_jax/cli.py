@@ -283,15 +283,9 @@ class _Progress:
 
 
 def _versions() -> dict:
-    import importlib.metadata as md
+    from ganmpc_jax.versions import versions
 
-    out = {}
-    for pkg in ("jax", "jaxlib", "flax", "optax", "mujoco", "mujoco-mjx", "dm-control", "brax", "orbax-checkpoint"):
-        try:
-            out[pkg] = md.version(pkg)
-        except md.PackageNotFoundError:
-            pass
-    return out
+    return versions()
 
 
 def _physics_from_args(args) -> dict:

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import dataclasses
 import datetime
-import importlib.metadata
 import json
 import pathlib
 import time
@@ -36,6 +35,7 @@ import numpy as np
 from ganmpc_jax import config as config_lib, demos as demos_lib, envs
 from ganmpc_jax.agent import make_models
 from ganmpc_jax.evaluate import eval_seed, relative_reward
+from ganmpc_jax.versions import versions as _versions
 from ganmpc_jax.train import compiled_eval_grid, compiled_grid, compiled_train_grid, demo_data, listening
 
 __all__ = ["ALGOS", "Cell", "cells", "label", "run_cell", "reproduce", "write_markdown", "write_chart"]
@@ -87,16 +87,6 @@ def cells(task: str, algos, variants=None) -> list[Cell]:
                 continue
             paper = row["paper"].get(algo)
             out.append(Cell(task, algo, physics, tuple(paper) if paper else None))
-    return out
-
-
-def _versions() -> dict:
-    out = {}
-    for pkg in ("jax", "jaxlib", "flax", "optax", "mujoco", "mujoco-mjx", "brax"):
-        try:
-            out[pkg] = importlib.metadata.version(pkg)
-        except importlib.metadata.PackageNotFoundError:
-            pass
     return out
 
 

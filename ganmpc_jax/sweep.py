@@ -27,8 +27,9 @@ import numpy as np
 from ganmpc_jax import checkpoint, config as config_lib, demos as demos_lib, envs
 from ganmpc_jax.agent import make_models
 from ganmpc_jax.evaluate import eval_seed, relative_reward
-from ganmpc_jax.reproduce import CellProgress, _versions, train_then_evaluate
+from ganmpc_jax.reproduce import CellProgress, train_then_evaluate
 from ganmpc_jax.train import demo_data
+from ganmpc_jax.versions import versions as _versions
 
 __all__ = ["IN_MEMORY", "grid", "run_sweep"]
 
