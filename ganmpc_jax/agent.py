@@ -43,7 +43,7 @@ class Models(NamedTuple):
     cost: Any
     discriminator: Any
     mask: tuple[float, ...]
-    value: Any = None  # the occupancy value's functions, with ``config.terminal_value > 0``
+    value: Any = None  # the occupancy value's functions, with ``config.terminal_value > 0`` (MPC algorithms)
 
 
 def state_mask(env, config: TrainConfig) -> np.ndarray:
@@ -109,7 +109,7 @@ def _build_models(config: TrainConfig, env) -> Models:
         mask=tuple(float(v) for v in state_mask(env, config)),  # a tuple keeps Models hashable
         value=(make_value(ValueConfig(n, discount=float(config.value_discount),
                                       bandwidth=float(config.value_bandwidth)))
-               if config.terminal_value > 0 else None),
+               if config.terminal_value > 0 and config.algo != "bc" else None),  # BC plans nothing
     )
 
 

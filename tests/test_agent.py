@@ -156,6 +156,15 @@ def test_the_terminal_value_enters_the_terminal_cost_only_whether_t_is_constant_
     assert float(cost(xs[1], us[1], 1, params)) == pytest.approx(float(base(xs[1], us[1], 1, 2.0)))
 
 
+def test_the_terminal_value_is_built_for_the_mpc_algorithms_only():
+    """BC plans nothing, so ``terminal_value > 0`` fits no value for it (a task default for the MPC
+    algorithms costs BC nothing)."""
+    for algo, built in (("bc", False), ("gan-mpc", True), ("l2-mpc-s", True)):
+        cfg, _ = config_lib.resolve("pendulum", algo, "smoke", dict(TINY, terminal_value=10.0))
+        assert (make_models(cfg).value is not None) == built, algo
+    assert make_models(config_lib.resolve("pendulum", "gan-mpc", "smoke", TINY)[0]).value is None
+
+
 @pytest.mark.slow  # its own init and planner compiles (~100 s on one CPU core): outside CI's fast step
 def test_terminal_value_is_fitted_at_init_and_pulls_the_plan_towards_it(pendulum_demo_file):
     """``terminal_value > 0``: init fits the occupancy value to its targets, and the MPC's plan ends
