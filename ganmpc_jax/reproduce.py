@@ -1,17 +1,22 @@
 """The paper's result tables (A.1 cartpole, A.2 pendulum, A.3 cheetah), cell by cell.
 
-A cell is one imitator (a physics variant) x one algorithm. All training seeds of a cell train and
-are evaluated in ONE compiled call (``jax.vmap`` over seeds of ``train`` + ``evaluate``); training
-seed ``s`` is evaluated with ``PRNGKey(eval_seed(s))``, disjoint from every training key. The
-imitators and the paper's numbers come from the task's ``configs/<task>.json`` (``table``).
+A cell is one imitator (a physics variant) x one algorithm. All training seeds of a cell train in
+ONE compiled call (``jax.vmap`` over seeds of ``train``) and are evaluated in a second (``evaluate``);
+training seed ``s`` is evaluated with ``PRNGKey(eval_seed(s))``, disjoint from every training key.
+The imitators and the paper's numbers come from the task's ``configs/<task>.json`` (``table``).
 
-Each finished cell is appended to ``<out>/<table>.json`` at once, so an interrupted table resumes
-where it stopped (``resume=True`` skips cells already recorded with the same settings). A record::
+Between the two calls each seed's trained state is saved as a run folder,
+``<out>/runs/<table>/<label>_<algo>_<settings hash>/seed<k>/`` (orbax checkpoint, ``config.json``,
+``metrics.json``), which ``ganmpc-jax eval`` / ``render`` take. Each finished cell is appended to
+``<out>/<table>.json`` at once, so an interrupted table resumes where it stopped (``resume=True``
+skips cells already recorded with the same settings, and a cell cut short in its evaluation is
+evaluated from its saved seeds without training again). A record::
 
     {variant, label, algo, observed ("full" | "partial"), mean, std (of the per-seed means),
      seed_means, returns, episode_std (mean over seeds of the per-episode std), seeds, episodes,
      length, demonstrator_return, paper: [mean, std] | null, preset, config, hparams, overrides,
-     metrics_last, metrics (each per seed and iteration), wall_s, device, versions, date}
+     metrics_last, metrics (each per seed and iteration), wall_s, device, versions, date,
+     trained_before (only when the seeds were restored, not trained: each seed's training record)}
 
 With a ``log`` function, a cell reports from inside its compiled call: one line per training
 iteration (all seeds' means of a few metrics) and per tenth of the evaluation.
@@ -24,6 +29,7 @@ from __future__ import annotations
 
 import dataclasses
 import datetime
+import hashlib
 import json
 import pathlib
 import time
@@ -32,9 +38,10 @@ from typing import Any, Callable
 import jax
 import numpy as np
 
-from ganmpc_jax import config as config_lib, demos as demos_lib, envs
+from ganmpc_jax import checkpoint, config as config_lib, demos as demos_lib, envs
 from ganmpc_jax.agent import make_models
 from ganmpc_jax.evaluate import eval_seed, relative_reward
+from ganmpc_jax.runs import abstract_state
 from ganmpc_jax.versions import versions as _versions
 from ganmpc_jax.train import compiled_eval_grid, compiled_grid, compiled_train_grid, demo_data, listening
 
@@ -148,9 +155,18 @@ def train_then_evaluate(models, batched: tuple[bool, bool], progress: CellProgre
 
 
 def run_cell(cell: Cell, *, seeds: int, preset: str = "paper", overrides: dict | None = None,
-             demos=None, log: Callable[[str], None] | None = None) -> dict:
+             demos=None, log: Callable[[str], None] | None = None, runs_dir: pathlib.Path | None = None,
+             demos_ref: str | None = None) -> dict:
     """Trains and evaluates ``seeds`` imitators of one cell in one compiled, vmapped call; with
-    ``log``, it reports each training iteration and evaluation piece (:class:`CellProgress`)."""
+    ``log``, it reports each training iteration and evaluation piece (:class:`CellProgress`).
+
+    With ``runs_dir``, training and evaluation are two programs (:func:`train_then_evaluate`) and
+    each seed's trained state is saved between them as a run folder,
+    ``<runs_dir>/<label>_<algo>_<settings hash>/seed<k>/`` (``config.json``, ``metrics.json``,
+    ``checkpoints/<n_mpc>/``; ``demos_ref`` is the demonstrations' path recorded there, ``None`` for
+    the shipped set), which ``ganmpc-jax eval`` and ``render`` take. A cell whose seeds are all
+    saved there with the same settings is not trained again: its states are restored and evaluated
+    (a cell cut short in its evaluation resumes there)."""
     cfg, hp = _resolve(cell, preset, overrides)
     data = demo_data(demos if demos is not None else demos_lib.load(cell.task), cfg)
     models = make_models(cfg)
@@ -160,7 +176,32 @@ def run_cell(cell: Cell, *, seeds: int, preset: str = "paper", overrides: dict |
 
     t0 = time.time()
     progress = None if log is None else CellProgress(f"{cell.label} {cell.algo}", seeds, cfg.n_mpc, log)
-    returns, metrics = run_grid(models, (False, False), progress, train_keys, eval_keys, hp, physics, data)
+    trained_before = None
+    if runs_dir is None:
+        returns, metrics = run_grid(models, (False, False), progress, train_keys, eval_keys, hp, physics, data)
+    else:
+        folders = [cell_dir(runs_dir, cell, cfg, hp) / f"seed{k}" for k in range(seeds)]
+        saved = _load_trained(folders, models, hp, data, cfg.n_mpc)
+        if saved is None:
+            def save(states, metrics):
+                for k, folder in enumerate(folders):
+                    _save_trained(folder, cfg, hp, cell, k, preset, demos_ref, jax.tree.map(lambda x: x[k], states),
+                                  {m: np.asarray(v)[k].tolist() for m, v in metrics.items()}, time.time() - t0)
+                if log is not None:
+                    log(f"  {cell.label} {cell.algo}: trained in {time.time() - t0:.0f}s; checkpoints in {folders[0].parent}")
+
+            returns, metrics = train_then_evaluate(models, (False, False), progress, train_keys, eval_keys, hp,
+                                                   physics, data, on_trained=save)
+        else:
+            states, metrics, trained_before = saved
+            if log is not None:
+                log(f"  {cell.label} {cell.algo}: trained before ({folders[0].parent}); evaluating")
+            fn = compiled_eval_grid(models, (False, False), progress is not None)
+            if progress is None:
+                returns = fn(eval_keys, states, hp, physics)
+            else:
+                with listening(progress):
+                    returns = jax.block_until_ready(fn(eval_keys, states, hp, physics))
     returns = np.asarray(returns, np.float64)  # (seeds, episodes)
     wall = time.time() - t0
     demo = float(data.demo_return)
@@ -168,7 +209,7 @@ def run_cell(cell: Cell, *, seeds: int, preset: str = "paper", overrides: dict |
         raise ValueError(f"the demonstrations' mean return over {cfg.eval_len} steps is {demo}: the relative "
                          "reward is undefined; use a longer eval_len or other demonstrations")
     seed_means = np.asarray([relative_reward(r, demo)[0] for r in returns])
-    return dict(
+    rec = dict(
         variant=dict(cell.physics), label=cell.label, algo=cell.algo, observed=cell.observed,
         mean=float(seed_means.mean()), std=float(seed_means.std()), seed_means=seed_means.tolist(),
         returns=returns.tolist(), episode_std=float((returns / demo).std(axis=1).mean()), seeds=list(range(seeds)),
@@ -180,6 +221,45 @@ def run_cell(cell: Cell, *, seeds: int, preset: str = "paper", overrides: dict |
         metrics={k: np.asarray(v).tolist() for k, v in metrics.items()},
         wall_s=wall, device=str(jax.devices()[0].device_kind), versions=_versions(),
         date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"))
+    if trained_before is not None:  # this process only evaluated: the training's own record is kept beside
+        rec["trained_before"] = trained_before
+    return rec
+
+
+def cell_dir(runs_dir: pathlib.Path, cell: Cell, cfg, hp) -> pathlib.Path:
+    """A cell's folder of trained seeds: its label, algorithm and a hash of its resolved settings
+    (so a cell run with other settings never overwrites it)."""
+    key = json.dumps(dict(config=cfg.to_dict(), hparams=hp.to_dict(), physics=dict(cell.physics)), sort_keys=True)
+    name = f"{cell.label}_{cell.algo}_{hashlib.sha256(key.encode()).hexdigest()[:10]}".replace(" ", "_")
+    return pathlib.Path(runs_dir) / name
+
+
+def _save_trained(folder: pathlib.Path, cfg, hp, cell: Cell, seed: int, preset: str, demos_ref, state, metrics,
+                  wall: float) -> None:
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "config.json").write_text(json.dumps(dict(
+        config=cfg.to_dict(), hparams=hp.to_dict(), physics=dict(cell.physics), seed=seed, preset=preset,
+        demos=demos_ref, versions=_versions(), device=str(jax.devices()[0].device_kind)), indent=1, sort_keys=True))
+    (folder / "metrics.json").write_text(json.dumps(metrics))
+    checkpoint.save(folder / "checkpoints", cfg.n_mpc, state)
+    (folder / "trained.json").write_text(json.dumps(dict(  # last: its presence says the seed is complete
+        train_wall_s=wall, device=str(jax.devices()[0].device_kind),
+        date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")), indent=1))
+
+
+def _load_trained(folders, models, hp, data, n_mpc: int):
+    """``(states stacked over seeds, metrics (seeds, iterations), [trained.json of each])`` when every
+    folder holds a complete trained seed, else ``None``."""
+    if not all((f / "trained.json").is_file() for f in folders):
+        return None
+    like = abstract_state(models, hp, data)
+    states, metrics, info = [], [], []
+    for f in folders:
+        states.append(checkpoint.restore(f / "checkpoints", like, n_mpc)[1])
+        metrics.append(json.loads((f / "metrics.json").read_text()))
+        info.append(json.loads((f / "trained.json").read_text()))
+    stacked = jax.tree.map(lambda *xs: jax.numpy.stack(xs), *states)
+    return stacked, {k: np.asarray([m[k] for m in metrics]) for k in metrics[0]}, info
 
 
 def _resolve(cell: Cell, preset: str, overrides: dict | None):
@@ -244,6 +324,7 @@ def reproduce(task: str, *, algos, seeds: int, out: pathlib.Path, preset: str = 
     path = out / f"{task}.json"
     records: list[dict] = json.loads(path.read_text()) if path.is_file() else []
     todo = cells(task, algos, variants)
+    demos_ref = None if demos is None else "in memory"  # what the trained seeds' config.json records
     demos = demos if demos is not None else demos_lib.load(task)
     over = overrides or {}
     for i, cell in enumerate(todo):
@@ -255,7 +336,7 @@ def reproduce(task: str, *, algos, seeds: int, out: pathlib.Path, preset: str = 
         why = " (recorded with other settings: rerun)" if stale else ""
         log(f"[{i + 1}/{len(todo)}] {cell.label} {cell.algo}: {seeds} seed(s) in one compiled call{why} ...")
         rec = run_cell(cell, seeds=seeds, preset=preset, overrides=overrides, demos=demos,
-                       log=None if quiet else log)
+                       log=None if quiet else log, runs_dir=out / "runs" / task, demos_ref=demos_ref)
         records = [r for r in records if not _same_cell(r, cell, seeds, preset, over)] + [rec]
         tmp = path.with_name(path.name + ".tmp")
         tmp.write_text(json.dumps(records, indent=1))

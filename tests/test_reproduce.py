@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from ganmpc_jax import cli, demos, evaluate, reproduce
+from ganmpc_jax import cli, demos, evaluate, reproduce, runs
 
 TINY = dict(num_demos=4, traj_len=20, n_pre=1, n_dyn=1, n_mpc=1, horizon=3, gen_len=3, batch_size=4,
             dyn_hidden=(16, 16), cost_hidden=(16, 16), policy_hidden=(16,), next_state_hidden=(16,),
@@ -73,7 +73,13 @@ def test_a_tiny_table_records_resumes_and_renders(tmp_path):
                                 variants=rows, demos=d, log=logs.append)
     assert sum("other settings: rerun" in s for s in logs) == 1 and len(third) == 2
     assert [r["label"] for r in third] == rows and third[1]["hparams"]["lr_bc"] == recs[1]["hparams"]["lr_bc"]
-    assert third[1]["seed_means"] == recs[1]["seed_means"]  # the same cell, rerun: the same numbers
+    # Rerun from the seeds the first run saved (not trained again): the same numbers.
+    assert "trained_before" in third[1] and "trained_before" not in recs[1]
+    assert third[1]["seed_means"] == recs[1]["seed_means"]
+    seed_dirs = sorted((tmp_path / "runs" / "cartpole").glob("P3_C2.5_D1.5_bc_*/seed*"))
+    assert [d.name for d in seed_dirs] == ["seed0", "seed1"] and (seed_dirs[1] / "checkpoints").is_dir()
+    with pytest.raises(runs.RunError, match="in memory"):  # demonstrations passed as arrays: said, not guessed
+        runs.load_state(seed_dirs[1])
     md = reproduce.write_markdown("cartpole", recs, tmp_path / "cartpole.md")
     assert "| P3 C2.5 D1.5 |" in md and "0.522" in md and "not run" in md  # paper BC there: 0.522
     assert "(old settings)" not in md and "[" not in md.split("|---|")[1]
