@@ -55,7 +55,10 @@ def _name(point: dict) -> str:
 
 
 def _rel(mean, std) -> str:
-    return "undefined" if mean is None else f"{mean:.3f} +- {std:.3f}"
+    """``mean +- std``; ``std=None``: the mean alone (one seed has no spread over seeds)."""
+    if mean is None:
+        return "undefined"
+    return f"{mean:.3f}" if std is None else f"{mean:.3f} +- {std:.3f}"
 
 
 def _point_means(records: list[dict]) -> list[dict]:
@@ -77,17 +80,20 @@ def _point_means(records: list[dict]) -> list[dict]:
 
 def _summary_md(task, algo, preset, settings, wall, records, point_means) -> str:
     fixed = ", ".join(f"{k}={v}" for k, v in settings.items()) or "none beyond the preset's"
-    lines = [f"# sweep: {task} {algo}, preset {preset}, {len(records)} runs in {wall:.0f}s", "",
+    hp_default = "as fixed" if settings else "defaults"  # no swept hyperparameter: the preset's, plus --set
+    runs = f"{len(records)} run" + ("s" if len(records) != 1 else "")
+    lines = [f"# sweep: {task} {algo}, preset {preset}, {runs} in {wall:.0f}s", "",
              f"Fixed settings (`--set`): {fixed}.", "",
              "| run | physics | hyperparameters | seed | relative reward |", "|---|---|---|---:|---:|"]
     for r in records:
-        lines.append(f"| {r['name']} | {r['physics'] or 'default'} | {r['hparams'] or 'defaults'} | {r['seed']} "
+        lines.append(f"| {r['name']} | {r['physics'] or 'default'} | {r['hparams'] or hp_default} | {r['seed']} "
                      f"| {_rel(r['relative_reward'], r['relative_std'])} |")
     lines += ["", "Per grid point, over its seeds (mean +- std of the per-seed means):", "",
               "| physics | hyperparameters | seeds | relative reward |", "|---|---|---|---:|"]
     for g in point_means:
-        lines.append(f"| {g['physics'] or 'default'} | {g['hparams'] or 'defaults'} | "
-                     f"{', '.join(map(str, g['seeds']))} | {_rel(g['mean'], g['std'])} |")
+        lines.append(f"| {g['physics'] or 'default'} | {g['hparams'] or hp_default} | "
+                     f"{', '.join(map(str, g['seeds']))} | "
+                     f"{_rel(g['mean'], g['std']) if len(g['seeds']) > 1 else _rel(g['mean'], None)} |")
     return "\n".join(lines) + "\n"
 
 
@@ -122,7 +128,7 @@ def run_sweep(task: str, algo: str, points: list[dict], out: pathlib.Path, *, pr
     keys = jnp.stack([jax.random.PRNGKey(p["seed"]) for p in points])
     eval_keys = jnp.stack([jax.random.PRNGKey(eval_seed(p["seed"])) for p in points])
     device = str(jax.devices()[0].device_kind)
-    log(f"{len(points)} runs of {task} {algo} in one compiled call ...")
+    log(f"{len(points)} run{'s' if len(points) != 1 else ''} of {task} {algo}: training in one compiled call ...")
     t0 = time.time()
 
     def save_trained(states, metrics):  # between the two programs: each point's folder and checkpoint

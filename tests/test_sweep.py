@@ -67,9 +67,12 @@ def test_summary_names_fixed_settings_and_averages_each_points_seeds():
     assert points[1]["mean"] is None  # a seed whose relative reward is undefined leaves the mean undefined
     md = sweep._summary_md("pendulum", "gan-mpc", "paper", {"terminal_value": 10.0}, 5.0, recs, points)
     assert "Fixed settings (`--set`): terminal_value=10.0." in md
-    assert "| {'pole_mass': 1.0} | defaults | 100, 101 | 1.000 +- 0.100 |" in md
-    assert "| {'pole_mass': 3.0} | defaults | 100, 101 | undefined |" in md
-    assert "none beyond the preset's" in sweep._summary_md("pendulum", "bc", "paper", {}, 1.0, recs[:1], points[:1])
+    assert "| {'pole_mass': 1.0} | as fixed | 100, 101 | 1.000 +- 0.100 |" in md  # not "defaults" under --set
+    assert "| {'pole_mass': 3.0} | as fixed | 100, 101 | undefined |" in md
+    assert "4 runs in" in md and "1 run in" in sweep._summary_md("pendulum", "bc", "paper", {}, 1.0, recs[:1], points[:1])
+    plain = sweep._summary_md("pendulum", "bc", "paper", {}, 1.0, recs[:1], sweep._point_means(recs[:1]))
+    assert "none beyond the preset's" in plain and "| defaults |" in plain
+    assert "| 100 | 0.900 |" in plain  # one seed: its mean, no spread over seeds
 
 
 @pytest.mark.parametrize("argv, needle", [
