@@ -85,7 +85,7 @@ def _attribute_docs(cls) -> dict[str, str]:
 
 def _parser() -> argparse.ArgumentParser:
     # The JAX-free settings only: --help and argument errors answer without importing JAX.
-    from ganmpc_jax.settings import ALGOS, CHOICES, HPARAM_KEYS, PRESETS, STATIC_KEYS, TASKS, TrainConfig
+    from ganmpc_jax.settings import ALGOS, CHOICES, FLOAT_ALLOWED, HPARAM_KEYS, PRESETS, STATIC_KEYS, TASKS, TrainConfig, our_settings
     from ganmpc_jax.settings import HParamsSpec as HParams
 
     p = _Parser(prog="ganmpc-jax", description="GAN-MPC in JAX (Burnwal et al., 2023).")
@@ -121,6 +121,13 @@ def _parser() -> argparse.ArgumentParser:
         "Values in () are what is allowed.")
     fields = {f.name: f for f in dataclasses.fields(TrainConfig)}
     docs = {**_attribute_docs(TrainConfig), **_attribute_docs(HParams)}
+    per_task = {task: our_settings(task) for task in TASKS}
+
+    def ours(key):  # a task's measured choice that replaces the library default
+        got = [f"{task} {v:g}" if isinstance(v, (int, float)) else f"{task} {v}"
+               for task, s in per_task.items() if (v := s.get(key)) is not None and not isinstance(v, (list, bool))]
+        return f"; ours: {', '.join(got)}" if got else ""
+
     choices = {k: [a for a in v if a is not None] for k, v in CHOICES.items()}
     zero_ok = {"n_pre", "n_dyn", "n_mpc", "bc_epochs", "ns_epochs", "disc_steps", "gen_steps"}
     for key in STATIC_KEYS:
@@ -133,17 +140,17 @@ def _parser() -> argparse.ArgumentParser:
             h.add_argument(flag, type=lambda s: tuple(int(x) for x in s.split(",")), metavar="W1,W2,...",
                            help=f"{text} (positive integers, comma separated; default {','.join(map(str, default))})")
         elif key in choices:
-            h.add_argument(flag, choices=choices[key], help=f"{text} (default {default})")
+            h.add_argument(flag, choices=choices[key], help=f"{text} (default {default}{ours(key)})")
         elif isinstance(default, float) or key == "ilqr_cost_tol":
             shown = "the solver's" if default is None else f"{default:g}"
-            h.add_argument(flag, type=float, help=f"{text} (in (0, 1]; default {shown})")
+            h.add_argument(flag, type=float, help=f"{text} ({FLOAT_ALLOWED[key]}; default {shown}{ours(key)})")
         else:
             h.add_argument(flag, type=int, help=f"{text} (integer >= {0 if key in zero_ok else 1}; default {default})")
     for key in HPARAM_KEYS:
         default = getattr(HParams(), key)
         allowed = "> 0" if key.startswith("lr") else "[0, 1)" if key == "polyak" else ">= 0"
         h.add_argument("--" + key.replace("_", "-"), type=float,
-                       help=f"{docs.get(key, '')} (a finite number {allowed}; default {default:g})")
+                       help=f"{docs.get(key, '')} (a finite number {allowed}; default {default:g}{ours(key)})")
 
     r = sub.add_parser("reproduce", help="the paper's table of a task, cell by cell (resumable): "
                        "results/<table>.json, .md and .png")

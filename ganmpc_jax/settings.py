@@ -47,6 +47,9 @@ CHOICES: dict[str, tuple[Any, ...]] = {
 _FLOAT_CHECKS = (("terminal_value", lambda v: v >= 0.0, ">= 0"),
                  ("value_discount", lambda v: 0.0 < v < 1.0, "in (0, 1)"),
                  ("value_bandwidth", lambda v: v > 0.0, "> 0"))
+# What each float static setting allows, as the CLI's help says it (checked in TrainConfig.validate).
+FLOAT_ALLOWED = {"cost_init_scale": "in (0, 1]", "ilqr_cost_tol": "in (0, 1]",
+                 **{name: allowed for name, _, allowed in _FLOAT_CHECKS}}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -125,8 +128,9 @@ class TrainConfig:
         demonstrator-occupancy value ``V`` (:mod:`ganmpc_jax.models.value`: high where the
         demonstrator soon spends its time where it spends most of it; read from the
         demonstrations' states, no reward), added to the MPC cost of every algorithm but ``bc``.
-        ``0`` (the default) leaves it out, as the paper does. Ours, beyond the paper: measured in
-        BENCHMARKS.md ("A terminal cost that knows what lies past the horizon").
+        ``0`` (the library default) leaves it out, as the paper does. Ours, beyond the paper:
+        pendulum's default is 10 (its configs file's ``ours``; BENCHMARKS.md, "A terminal cost
+        that knows what lies past the horizon" and "The terminal value becomes pendulum's default").
       value_discount / value_bandwidth: that value's discount per step, in ``(0, 1)``, and its
         kernel width in normalised units, ``> 0`` (read only when ``terminal_value > 0``).
     """

@@ -217,3 +217,12 @@ def test_compile_cache_folder_flag_and_off_switch(tmp_path, monkeypatch):
                                                                 str(tmp_path / "file" / "sub")]))
     finally:
         jax.config.update("jax_compilation_cache_dir", before)
+
+
+def test_help_says_what_each_float_allows_and_each_tasks_own_default():
+    """A flag's help names the range its check enforces and the per-task `ours` value that replaces
+    the library default (``--terminal-value`` is >= 0, not "in (0, 1]", and 10 for pendulum)."""
+    text = " ".join(cli._parser()._subparsers._group_actions[0].choices["train"].format_help().split())
+    assert "(>= 0; default 0; ours: pendulum 10)" in text
+    assert "(> 0; default 0.3)" in text  # --value-bandwidth
+    assert "ours: pendulum flow)" in text  # --stage-cost: a string choice
