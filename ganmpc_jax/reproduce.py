@@ -120,7 +120,8 @@ class CellProgress:
         if event == "iteration":
             metrics = {k: float(np.mean([np.asarray(v[1][k]) for v in got])) for k in self.SHOWN if k in got[0][1]}
             text = " ".join(f"{k} {v:.4g}" for k, v in metrics.items())
-            self.log(f"  {self.name}: iteration {key[1]}/{self.iterations} done at {el:.0f}s; seed means: {text}")
+            means = f"; seed means: {text}" if text else ""  # BC has no iterations' metrics to show
+            self.log(f"  {self.name}: iteration {key[1]}/{self.iterations} done at {el:.0f}s{means}")
         else:
             self.log(f"  {self.name}: evaluation {key[1]}/{int(values[1])} steps at {el:.0f}s")
 

@@ -110,6 +110,9 @@ def test_cell_progress_waits_for_every_seed_and_averages():
     assert "cost_alpha 0.5" in lines[0] and "disc_accuracy" not in lines[0]
     prog("evaluation", np.int32(100), np.int32(1000), key)
     assert "evaluation 100/1000 steps" in lines[1]
+    bc = reproduce.CellProgress("P3 bc", seeds=1, iterations=10, log=lines.append)
+    bc("iteration", np.int32(1), {}, key)  # BC reports no metrics: no empty "seed means:"
+    assert "P3 bc: iteration 1/10 done at" in lines[-1] and "seed means" not in lines[-1]
 
 
 @pytest.mark.parametrize("argv, needle", [
