@@ -28,8 +28,15 @@ PAIRS = {  # imitator: [(default's returns, the term's returns)], one pair per t
     "P4": [(returns("session13/def_p4/pole_mass4_s100/eval.json"), returns("session13/tv10_p4/pole_mass4_s100/eval.json"))],
 }
 
-for imitator, pairs in PAIRS.items():
-    d = np.concatenate([t - a for a, t in pairs])
-    se = d.std(ddof=1) / np.sqrt(len(d))
-    print(f"{imitator}: {len(d)} pairs, better {(d > 0).sum()}, worse {(d < 0).sum()}, "
-          f"mean return change {d.mean():+.1f} (standard error {se:.1f})")
+
+
+def report(pairs_by_imitator):
+    for imitator, pairs in pairs_by_imitator.items():
+        d = np.concatenate([t - a for a, t in pairs])
+        se = d.std(ddof=1) / np.sqrt(len(d))
+        print(f"{imitator}: {len(d)} pairs, better {(d > 0).sum()}, worse {(d < 0).sum()}, "
+              f"mean return change {d.mean():+.1f} (standard error {se:.1f})")
+
+
+if __name__ == "__main__":
+    report(PAIRS)
