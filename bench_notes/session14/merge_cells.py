@@ -23,7 +23,9 @@ def main(table, out, *sources):
     records = json.loads(path.read_text())
     for src in sources:
         for new in json.loads((pathlib.Path(src) / f"{table}.json").read_text()):
-            records = [r for r in records if key(r) != key(new)] + [new]
+            at = [i for i, r in enumerate(records) if key(r) == key(new)]
+            records = ([r for r in records[: at[0]]] + [new] + [r for r in records[at[0] + 1:] if key(r) != key(new)]
+                       if at else records + [new])  # in the old record's place, else at the end
             print(f"{new['label']} {new['algo']}: {new['mean']:.3f} +- {new['std']:.3f} from {src}")
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_text(json.dumps(records, indent=1))
