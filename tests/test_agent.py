@@ -162,7 +162,9 @@ def test_the_terminal_value_is_built_for_the_mpc_algorithms_only():
     for algo, built in (("bc", False), ("gan-mpc", True), ("l2-mpc-s", True)):
         cfg, _ = config_lib.resolve("pendulum", algo, "smoke", dict(TINY, terminal_value=10.0))
         assert (make_models(cfg).value is not None) == built, algo
-    assert make_models(config_lib.resolve("pendulum", "gan-mpc", "smoke", TINY)[0]).value is None
+    # Pendulum's own default has it (configs/pendulum.json, "ours"); cartpole's does not.
+    assert make_models(config_lib.resolve("pendulum", "gan-mpc", "smoke", TINY)[0]).value is not None
+    assert make_models(config_lib.resolve("cartpole", "gan-mpc", "smoke", TINY)[0]).value is None
 
 
 @pytest.mark.slow  # its own init and planner compiles (~100 s on one CPU core): outside CI's fast step
