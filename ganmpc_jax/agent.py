@@ -273,7 +273,10 @@ def make_episode_chunks(models: Models):
             (env_state, carry), out = jax.lax.scan(step, (env_state, carry), None, length=steps)
             return EpisodeState(env_state, carry), out
 
-        if models.config.episode_batching == "map":  # one episode at a time: each solve exits on its own
+        batching = models.config.episode_batching
+        if batching == "auto":  # resolved when traced: the backend is known by then
+            batching = "map" if jax.default_backend() == "cpu" else "vmap"
+        if batching == "map":  # one episode at a time: each solve exits on its own
             return jax.lax.map(lambda a: episode(*a), (states.env, states.mpc))
         return jax.vmap(episode)(states.env, states.mpc)
 

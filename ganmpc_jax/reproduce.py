@@ -38,10 +38,10 @@ from typing import Any, Callable
 import jax
 import numpy as np
 
-from ganmpc_jax import checkpoint, config as config_lib, demos as demos_lib, envs
+from ganmpc_jax import config as config_lib, demos as demos_lib, envs
 from ganmpc_jax.agent import make_models
 from ganmpc_jax.evaluate import eval_seed, relative_reward
-from ganmpc_jax.runs import abstract_state
+from ganmpc_jax.runs import IN_MEMORY, load_trained, save_trained
 from ganmpc_jax.versions import versions as _versions
 from ganmpc_jax.train import compiled_eval_grid, compiled_grid, compiled_train_grid, demo_data, listening
 
@@ -129,10 +129,8 @@ class CellProgress:
 def run_grid(models, batched: tuple[bool, bool], progress: CellProgress | None, *args):
     """``compiled_grid(models, batched)(*args)``; with a ``progress`` listener, the program built
     with progress events, run until done while it listens (cells and sweeps share this)."""
-    if progress is None:
-        return compiled_grid(models, batched)(*args)
-    with listening(progress):
-        return jax.block_until_ready(compiled_grid(models, batched, progress=True)(*args))
+    with listening(progress):  # blocks so that every event arrives while it listens
+        return jax.block_until_ready(compiled_grid(models, batched, progress is not None)(*args))
 
 
 def train_then_evaluate(models, batched: tuple[bool, bool], progress: CellProgress | None, train_keys, eval_keys,
@@ -149,8 +147,6 @@ def train_then_evaluate(models, batched: tuple[bool, bool], progress: CellProgre
         returns = compiled_eval_grid(models, batched, progress is not None)(eval_keys, states, hparams, physics)
         return jax.block_until_ready(returns), metrics
 
-    if progress is None:
-        return both()
     with listening(progress):
         return both()
 
@@ -182,12 +178,13 @@ def run_cell(cell: Cell, *, seeds: int, preset: str = "paper", overrides: dict |
         returns, metrics = run_grid(models, (False, False), progress, train_keys, eval_keys, hp, physics, data)
     else:
         folders = [cell_dir(runs_dir, cell, cfg, hp) / f"seed{k}" for k in range(seeds)]
-        saved = _load_trained(folders, models, hp, data, cfg.n_mpc)
+        saved = load_trained(folders, models, hp, data)
         if saved is None:
             def save(states, metrics):
                 for k, folder in enumerate(folders):
-                    _save_trained(folder, cfg, hp, cell, k, preset, demos_ref, jax.tree.map(lambda x: x[k], states),
-                                  {m: np.asarray(v)[k].tolist() for m, v in metrics.items()}, time.time() - t0)
+                    save_trained(folder, config=cfg, hparams=hp, physics=dict(cell.physics), seed=k, preset=preset,
+                                 demos=demos_ref, state=jax.tree.map(lambda x: x[k], states),
+                                 metrics={m: np.asarray(v)[k] for m, v in metrics.items()}, train_wall_s=time.time() - t0)
                 if log is not None:
                     log(f"  {cell.label} {cell.algo}: trained in {time.time() - t0:.0f}s; checkpoints in {folders[0].parent}")
 
@@ -197,12 +194,9 @@ def run_cell(cell: Cell, *, seeds: int, preset: str = "paper", overrides: dict |
             states, metrics, trained_before = saved
             if log is not None:
                 log(f"  {cell.label} {cell.algo}: trained before ({folders[0].parent}); evaluating")
-            fn = compiled_eval_grid(models, (False, False), progress is not None)
-            if progress is None:
-                returns = fn(eval_keys, states, hp, physics)
-            else:
-                with listening(progress):
-                    returns = jax.block_until_ready(fn(eval_keys, states, hp, physics))
+            with listening(progress):
+                returns = jax.block_until_ready(
+                    compiled_eval_grid(models, (False, False), progress is not None)(eval_keys, states, hp, physics))
     returns = np.asarray(returns, np.float64)  # (seeds, episodes)
     wall = time.time() - t0
     demo = float(data.demo_return)
@@ -229,38 +223,18 @@ def run_cell(cell: Cell, *, seeds: int, preset: str = "paper", overrides: dict |
 
 def cell_dir(runs_dir: pathlib.Path, cell: Cell, cfg, hp) -> pathlib.Path:
     """A cell's folder of trained seeds: its label, algorithm and a hash of its resolved settings
-    (so a cell run with other settings never overwrites it)."""
-    key = json.dumps(dict(config=cfg.to_dict(), hparams=hp.to_dict(), physics=dict(cell.physics)), sort_keys=True)
+    (so a cell run with other settings never overwrites it). ``episode_batching`` is hashed as
+    ``vmap`` whatever it is: it changes how episodes run, not what they compute, so saved seeds
+    are evaluated whichever way this machine runs faster (and folders from before keep their names)."""
+    key = json.dumps(dict(config=_what_it_computes(cfg.to_dict()), hparams=hp.to_dict(), physics=dict(cell.physics)), sort_keys=True)
     name = f"{cell.label}_{cell.algo}_{hashlib.sha256(key.encode()).hexdigest()[:10]}".replace(" ", "_")
     return pathlib.Path(runs_dir) / name
 
 
-def _save_trained(folder: pathlib.Path, cfg, hp, cell: Cell, seed: int, preset: str, demos_ref, state, metrics,
-                  wall: float) -> None:
-    folder.mkdir(parents=True, exist_ok=True)
-    (folder / "config.json").write_text(json.dumps(dict(
-        config=cfg.to_dict(), hparams=hp.to_dict(), physics=dict(cell.physics), seed=seed, preset=preset,
-        demos=demos_ref, versions=_versions(), device=str(jax.devices()[0].device_kind)), indent=1, sort_keys=True))
-    (folder / "metrics.json").write_text(json.dumps(metrics))
-    checkpoint.save(folder / "checkpoints", cfg.n_mpc, state)
-    (folder / "trained.json").write_text(json.dumps(dict(  # last: its presence says the seed is complete
-        train_wall_s=wall, device=str(jax.devices()[0].device_kind),
-        date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")), indent=1))
-
-
-def _load_trained(folders, models, hp, data, n_mpc: int):
-    """``(states stacked over seeds, metrics (seeds, iterations), [trained.json of each])`` when every
-    folder holds a complete trained seed, else ``None``."""
-    if not all((f / "trained.json").is_file() for f in folders):
-        return None
-    like = abstract_state(models, hp, data)
-    states, metrics, info = [], [], []
-    for f in folders:
-        states.append(checkpoint.restore(f / "checkpoints", like, n_mpc)[1])
-        metrics.append(json.loads((f / "metrics.json").read_text()))
-        info.append(json.loads((f / "trained.json").read_text()))
-    stacked = jax.tree.map(lambda *xs: jax.numpy.stack(xs), *states)
-    return stacked, {k: np.asarray([m[k] for m in metrics]) for k in metrics[0]}, info
+def _what_it_computes(config: dict | None) -> dict | None:
+    """A resolved config with the settings that change how it runs but not what it computes held
+    fixed (``episode_batching`` as ``vmap``): cells and records compare on this."""
+    return None if config is None else dict(config, episode_batching="vmap")
 
 
 def _resolve(cell: Cell, preset: str, overrides: dict | None):
@@ -305,7 +279,7 @@ def _same_settings(rec: dict, cell: Cell, seeds: int, preset: str, overrides: di
     """The same cell run with the same resolved settings: a record made before a default or a
     task's ``ours`` settings changed does not count, so resuming reruns it."""
     return (_same_cell(rec, cell, seeds, preset, overrides)
-            and _as_json(_recorded_config(rec)) == _as_json(settings[0])
+            and _as_json(_what_it_computes(_recorded_config(rec))) == _as_json(_what_it_computes(settings[0]))
             and _as_json(rec.get("hparams")) == _as_json(settings[1]))
 
 
@@ -325,7 +299,7 @@ def reproduce(task: str, *, algos, seeds: int, out: pathlib.Path, preset: str = 
     path = out / f"{task}.json"
     records: list[dict] = json.loads(path.read_text()) if path.is_file() else []
     todo = cells(task, algos, variants)
-    demos_ref = None if demos is None else "in memory"  # what the trained seeds' config.json records
+    demos_ref = None if demos is None else IN_MEMORY  # what the trained seeds' config.json records
     demos = demos if demos is not None else demos_lib.load(task)
     over = overrides or {}
     for i, cell in enumerate(todo):

@@ -3,10 +3,12 @@
 A run folder holds::
 
     config.json      the resolved settings: static config, hyperparameters, physics, seed, demos
-    metrics.jsonl    one JSON object per iteration
+    metrics.jsonl    one JSON object per iteration (``train``); ``metrics.json``, each metric's list
+                     over iterations (sweeps and table cells)
     events.*         TensorBoard event files (the same metrics)
     checkpoints/N/   orbax checkpoints of the whole TrainState after iteration N
     eval.json        {mean, std, episodes, returns, demonstrator_return, relative_reward, ...}
+    trained.json     written last by :func:`save_trained` (sweeps and table cells): the run is complete
 
 :func:`load_policy` turns a run folder into pure, jit-able functions that drive any loop,
 dm_control's own CPU environment included.
@@ -16,19 +18,22 @@ from __future__ import annotations
 
 from ganmpc_jax.errors import RunError  # noqa: F401  (re-exported: runs.RunError)
 
+import datetime
 import json
 import pathlib
 from typing import Any, Callable, NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from ganmpc_jax import checkpoint, demos as demos_lib, envs
 from ganmpc_jax.agent import make_models, make_receding_actor
 from ganmpc_jax.config import HParams, TrainConfig
 from ganmpc_jax.train import DemoData, TrainState, demo_data, init_state, policy_of
+from ganmpc_jax.versions import versions
 
-
+IN_MEMORY = "in memory"  # config.json's "demos" for demonstrations passed as a loaded Demos, not a path
 
 
 def read_config(run_dir: str | pathlib.Path) -> dict:
@@ -61,7 +66,7 @@ def load_state(run_dir: str | pathlib.Path, step: int | None = None):
     run_dir = pathlib.Path(run_dir)
     resolved = read_config(run_dir)
     config, hparams, physics = settings_of(resolved)
-    if resolved.get("demos") == "in memory":  # ganmpc_jax.sweep.IN_MEMORY
+    if resolved.get("demos") == IN_MEMORY:
         raise RunError(f"{run_dir}: its demonstrations were passed to the sweep in memory, not as a file, so "
                        "they cannot be loaded again; pass a path (run_sweep(..., demos=PATH)) to keep the run loadable")
     models = make_models(config)
@@ -69,6 +74,44 @@ def load_state(run_dir: str | pathlib.Path, step: int | None = None):
     like = abstract_state(models, hparams, data)
     step, state = checkpoint.restore(run_dir / "checkpoints", like, step)
     return resolved, models, hparams, envs.physics_params(config.task, **physics), data, step, state
+
+
+def save_trained(folder: str | pathlib.Path, *, config: TrainConfig, hparams: HParams, physics: dict, seed: int,
+                 preset: str, demos: str | None, state: TrainState, metrics: dict, train_wall_s: float) -> None:
+    """Writes one trained run as a run folder: ``config.json`` (what :func:`load_state` reads),
+    ``metrics.json`` (each metric's list over iterations), the state as ``checkpoints/<n_mpc>/``,
+    and last ``trained.json`` (wall time, device, date), whose presence says the folder is complete.
+
+    ``demos`` is the demonstrations' ``.npz`` path, ``None`` for the task's shipped set, or
+    :data:`IN_MEMORY`.
+    """
+    folder = pathlib.Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    device = str(jax.devices()[0].device_kind)
+    (folder / "config.json").write_text(json.dumps(dict(
+        config=config.to_dict(), hparams=hparams.to_dict(), physics=dict(physics), seed=int(seed), preset=preset,
+        demos=demos, versions=versions(), device=device), indent=1, sort_keys=True))
+    (folder / "metrics.json").write_text(json.dumps({k: np.asarray(v).tolist() for k, v in metrics.items()}))
+    checkpoint.save(folder / "checkpoints", config.n_mpc, state)
+    (folder / "trained.json").write_text(json.dumps(dict(
+        train_wall_s=float(train_wall_s), device=device,
+        date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")), indent=1))
+
+
+def load_trained(folders: list[pathlib.Path], models, hparams: HParams, data: DemoData):
+    """The runs that :func:`save_trained` wrote into ``folders`` (of one configuration), stacked:
+    ``(states (S, ...), metrics {name: (S, iterations)}, [each trained.json])``; ``None`` unless
+    every folder is complete."""
+    if not all((pathlib.Path(f) / "trained.json").is_file() for f in folders):
+        return None
+    like = abstract_state(models, hparams, data)
+    states, metrics, info = [], [], []
+    for f in map(pathlib.Path, folders):
+        states.append(checkpoint.restore(f / "checkpoints", like, models.config.n_mpc)[1])
+        metrics.append(json.loads((f / "metrics.json").read_text()))
+        info.append(json.loads((f / "trained.json").read_text()))
+    stacked = jax.tree.map(lambda *xs: jnp.stack(xs), *states)
+    return stacked, {k: np.asarray([m[k] for m in metrics]) for k in metrics[0]}, info
 
 
 class PolicyFns(NamedTuple):

@@ -39,7 +39,7 @@ CHOICES: dict[str, tuple[Any, ...]] = {
     "stage_cost": ("track", "flow"),
     "mpc_guess": ("bc", "warm"),
     "ilqr_line_search": ("parallel", "backtracking", "auto"),
-    "episode_batching": ("vmap", "map"),
+    "episode_batching": ("vmap", "map", "auto"),
 }
 
 
@@ -109,8 +109,12 @@ class TrainConfig:
         ``parallel``.
       episode_batching: how the evaluation's episodes share the device: ``vmap`` (one batched
         program: a converged iLQR solve then waits for the slowest of the batch) or ``map`` (one
-        episode after another, each solve stopping when it converges, with ``ilqr_cost_tol`` set;
-        a probe found it slower than ``vmap`` on a 2-core CPU). Same results either way.
+        episode after another, each solve stopping when it converges) or ``auto`` (``map`` on the
+        CPU backend, ``vmap`` elsewhere). ``map`` pays where solves converge at different
+        iterations: pendulum with its terminal value, 1.42x on a 2-core CPU (BENCHMARKS.md,
+        "Evaluation speed"); it was slower than ``vmap`` for cartpole's solves. The same results
+        either way (up to rounding), so a table cell's saved seeds do not depend on it. Ours:
+        ``vmap``; pendulum ``auto``.
       gen_rollout: the generator's trajectories: ``receding`` (P-1 MPC solves, each applying
         its first action: Section 4) or ``plan`` (the first P states of one solve from the
         window's first state, as the authors' code does: P-1 times cheaper; needs P <= H + 1).

@@ -24,16 +24,15 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ganmpc_jax import checkpoint, config as config_lib, demos as demos_lib, envs
+from ganmpc_jax import config as config_lib, demos as demos_lib, envs
 from ganmpc_jax.agent import make_models
 from ganmpc_jax.evaluate import eval_seed, relative_reward
 from ganmpc_jax.reproduce import CellProgress, train_then_evaluate
+from ganmpc_jax.runs import IN_MEMORY, save_trained
 from ganmpc_jax.train import demo_data
-from ganmpc_jax.versions import versions as _versions
 
 __all__ = ["IN_MEMORY", "grid", "run_sweep"]
 
-IN_MEMORY = "in memory"  # config.json's "demos" for demonstrations passed as a loaded Demos
 
 
 def grid(physics: dict[str, list], hparams: dict[str, list], seeds: int, first_seed: int = 0) -> list[dict]:
@@ -131,20 +130,16 @@ def run_sweep(task: str, algo: str, points: list[dict], out: pathlib.Path, *, pr
     log(f"{len(points)} run{'s' if len(points) != 1 else ''} of {task} {algo}: training in one compiled call ...")
     t0 = time.time()
 
-    def save_trained(states, metrics):  # between the two programs: each point's folder and checkpoint
+    def save_points(states, metrics):  # between the two programs: each point's folder and checkpoint
         for i, p in enumerate(points):
-            folder = out / _name(p)
-            folder.mkdir(parents=True, exist_ok=True)
-            (folder / "config.json").write_text(json.dumps(dict(
-                config=cfg.to_dict(), hparams=hps[i].to_dict(), physics=p["physics"], seed=p["seed"], preset=preset,
-                demos=demos_ref, versions=_versions(), device=device), indent=1, sort_keys=True))
-            (folder / "metrics.json").write_text(json.dumps({k: np.asarray(v)[i].tolist() for k, v in metrics.items()}))
-            checkpoint.save(folder / "checkpoints", cfg.n_mpc, jax.tree.map(lambda x: x[i], states))
+            save_trained(out / _name(p), config=cfg, hparams=hps[i], physics=p["physics"], seed=p["seed"],
+                         preset=preset, demos=demos_ref, state=jax.tree.map(lambda x: x[i], states),
+                         metrics={k: np.asarray(v)[i] for k, v in metrics.items()}, train_wall_s=time.time() - t0)
         log(f"{len(points)} runs trained in {time.time() - t0:.0f}s; checkpoints saved; evaluating ...")
 
     progress = None if quiet else CellProgress("sweep", len(points), cfg.n_mpc, log)
     returns, metrics = train_then_evaluate(models, (True, True), progress, keys, eval_keys, hp, physics, data,
-                                           on_trained=save_trained)
+                                           on_trained=save_points)
     returns = np.asarray(returns, np.float64)
     wall = time.time() - t0
     demo = float(data.demo_return)

@@ -416,7 +416,7 @@ def _emit(event: str, *values) -> None:
 
 
 @contextlib.contextmanager
-def listening(fn: Callable[..., None]) -> Iterator[None]:
+def listening(fn: Callable[..., None] | None) -> Iterator[None]:
     """Within the block, ``fn(event, *values)`` receives the progress events of programs built with
     ``progress=True``: ``("iteration", iteration, metrics, key)`` after each training iteration and
     ``("evaluation", steps_done, length, key)`` after each evaluation piece (``key``: the run's
@@ -425,7 +425,11 @@ def listening(fn: Callable[..., None]) -> Iterator[None]:
     Under ``jax.vmap`` over keys each event arrives once per batch element (JAX unrolls the
     callback over the mapped axis), in no fixed order across elements. The events come from host callbacks inside the
     compiled program; JAX does not write such programs to its persistent compilation cache.
+    ``fn=None`` listens to nothing (so callers with an optional listener need no branch).
     """
+    if fn is None:
+        yield
+        return
     _LISTENERS.append(fn)
     try:
         yield

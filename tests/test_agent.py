@@ -107,7 +107,7 @@ def test_episodes_one_at_a_time_equal_the_vmapped_batch(trained):
 
     physics = envs.physics_params("pendulum", pole_mass=2.0)
     out = {}
-    for batching in ("vmap", "map"):
+    for batching in ("vmap", "map", "auto"):
         start, advance = make_episode_chunks(_models(cfg, episode_batching=batching, mpc_guess="warm",
                                                      ilqr_iterations=3, ilqr_cost_tol=1e-4))
         run = jax.jit(lambda k, start=start, advance=advance: advance(policy, start(k, physics, 2), physics, 4))
@@ -117,6 +117,9 @@ def test_episodes_one_at_a_time_equal_the_vmapped_batch(trained):
         np.testing.assert_allclose(a, b, atol=1e-5)
     # Batched and single arithmetic round differently, so a solve may stop one iteration apart.
     assert np.all(np.abs(out["vmap"][2] - out["map"][2]) <= 1)
+    same = "map" if jax.default_backend() == "cpu" else "vmap"  # "auto" is one of the two, by backend
+    for a, b in zip(out["auto"], out[same]):
+        np.testing.assert_array_equal(a, b)
 
 
 def test_settings_layer_paper_then_ours_then_preset():
@@ -128,6 +131,7 @@ def test_settings_layer_paper_then_ours_then_preset():
         assert set(paper_settings(task)) <= set(STATIC_KEYS + HPARAM_KEYS)
     cfg, hp = config_lib.resolve("pendulum", "gan-mpc", "paper")
     assert (cfg.stage_cost, cfg.action_ref, hp.action_weight) == ("flow", "zero", pytest.approx(0.01))
+    assert cfg.episode_batching == "auto" and config_lib.resolve("cartpole", "gan-mpc", "paper")[0].episode_batching == "vmap"
     cfg, hp = config_lib.resolve("cartpole", "gan-mpc", "paper")  # ours for cartpole: Algorithm 1 literally
     assert (cfg.stage_cost, cfg.action_ref, cfg.disc_steps, hp.lr) == ("track", "zero", 1, pytest.approx(1e-5))
     cfg, hp = config_lib.resolve("cheetah", "gan-mpc", "paper")  # no per-task choices: library defaults

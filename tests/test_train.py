@@ -209,3 +209,15 @@ def test_replay_starts_with_relative_windows_train(setup):
     for name in ("disc_loss", "gen_loss", "dyn_loss"):
         assert np.all(np.isfinite(metrics[name])), name
     assert int(state.buffer_count) == cfg2.n_mpc * cfg2.k_rollouts
+
+
+def test_listening_delivers_events_in_its_block_only_and_none_listens_to_nothing():
+    from ganmpc_jax import train as train_lib
+
+    got = []
+    with train_lib.listening(lambda *a: got.append(a)):
+        train_lib._emit("evaluation", 1, 10, None)
+    train_lib._emit("evaluation", 2, 10, None)  # outside: nobody hears it
+    with train_lib.listening(None):
+        train_lib._emit("evaluation", 3, 10, None)
+    assert got == [("evaluation", 1, 10, None)] and train_lib._LISTENERS == []
