@@ -109,12 +109,11 @@ class TrainConfig:
         ``parallel``.
       episode_batching: how the evaluation's episodes share the device: ``vmap`` (one batched
         program: a converged iLQR solve then waits for the slowest of the batch) or ``map`` (one
-        episode after another, each solve stopping when it converges) or ``auto`` (``map`` on the
-        CPU backend, ``vmap`` elsewhere). ``map`` pays where solves converge at different
-        iterations: pendulum with its terminal value, 1.42x on a 2-core CPU (BENCHMARKS.md,
-        "Evaluation speed"); it was slower than ``vmap`` for cartpole's solves. The same results
-        either way (up to rounding), so a table cell's saved seeds do not depend on it. Ours:
-        ``vmap``; pendulum ``auto``.
+        episode after another, each solve stopping when it converges) or ``auto`` (on the CPU
+        backend ``vmap`` in groups of at most 16 episodes, one group after another, so that the
+        batch's working set stays in the caches; ``vmap`` elsewhere). The same results either way
+        (up to rounding), so a table cell's saved seeds do not depend on it (BENCHMARKS.md,
+        "Evaluation speed"). Ours: ``vmap``; pendulum ``auto``.
       gen_rollout: the generator's trajectories: ``receding`` (P-1 MPC solves, each applying
         its first action: Section 4) or ``plan`` (the first P states of one solve from the
         window's first state, as the authors' code does: P-1 times cheaper; needs P <= H + 1).

@@ -200,3 +200,22 @@ def test_terminal_value_is_fitted_at_init_and_pulls_the_plan_towards_it(pendulum
     v_plan = value(policy.value, result.xs[:, -1])
     v_guess = value(policy.value, jax.vmap(guess_end)(starts))
     assert np.all(np.asarray(v_plan) >= np.asarray(v_guess) - 1e-4) and float(jnp.sum(v_plan - v_guess)) > 0
+
+
+@pytest.mark.parametrize("num", [3, 8, 10, 33])
+def test_episodes_in_groups_equal_one_vmapped_call(num):
+    """``episode_batching="auto"`` on a CPU runs the episodes in vmapped groups one after another
+    (padded to equal groups): the same outputs as one call, pytrees and empty leaves included."""
+    from ganmpc_jax.agent import _in_groups
+
+    def one(x, tree):
+        return {"y": jnp.sin(x) * tree["w"], "n": tree["w"].sum() + x.sum()}, tree["empty"]
+
+    x = jnp.arange(num * 2, dtype=jnp.float32).reshape(num, 2)
+    tree = {"w": jnp.linspace(0.0, 1.0, num)[:, None] * jnp.ones((num, 2)), "empty": jnp.zeros((num, 0))}
+    want = jax.vmap(one)(x, tree)
+    got = _in_groups(jax.vmap(one), (x, tree), 4)
+    assert jax.tree.structure(got) == jax.tree.structure(want)
+    for a, b in zip(jax.tree.leaves(got), jax.tree.leaves(want)):
+        assert a.shape == b.shape
+        np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-6)
