@@ -197,9 +197,17 @@ def run_cell(cell: Cell, *, seeds: int, preset: str = "paper", overrides: dict |
             with listening(progress):
                 returns = jax.block_until_ready(
                     compiled_eval_grid(models, (False, False), progress is not None)(eval_keys, states, hp, physics))
+    return cell_record(cell, cfg, hp, returns, metrics, float(data.demo_return), time.time() - t0, preset=preset,
+                       overrides=overrides, trained_before=trained_before)
+
+
+def cell_record(cell: Cell, cfg, hp, returns, metrics: dict, demo_return: float, wall_s: float, *,
+                preset: str = "paper", overrides: dict | None = None, trained_before: list | None = None) -> dict:
+    """A cell's record in ``<table>.json`` from its seeds' returns ``(seeds, episodes)`` and training
+    metrics ``{name: (seeds, iterations)}``; ``trained_before``: the seeds' ``trained.json``, for a
+    cell this process only evaluated."""
     returns = np.asarray(returns, np.float64)  # (seeds, episodes)
-    wall = time.time() - t0
-    demo = float(data.demo_return)
+    demo = float(demo_return)
     if not demo > 0:
         raise ValueError(f"the demonstrations' mean return over {cfg.eval_len} steps is {demo}: the relative "
                          "reward is undefined; use a longer eval_len or other demonstrations")
@@ -207,14 +215,14 @@ def run_cell(cell: Cell, *, seeds: int, preset: str = "paper", overrides: dict |
     rec = dict(
         variant=dict(cell.physics), label=cell.label, algo=cell.algo, observed=cell.observed,
         mean=float(seed_means.mean()), std=float(seed_means.std()), seed_means=seed_means.tolist(),
-        returns=returns.tolist(), episode_std=float((returns / demo).std(axis=1).mean()), seeds=list(range(seeds)),
+        returns=returns.tolist(), episode_std=float((returns / demo).std(axis=1).mean()), seeds=list(range(len(returns))),
         episodes=int(cfg.eval_episodes), length=int(cfg.eval_len), demonstrator_return=demo,
         paper=list(cell.paper) if cell.paper else None, preset=preset,
         config=cfg.to_dict(), hparams=hp.to_dict(),
         overrides=json.loads(json.dumps(overrides or {})),
         metrics_last={k: np.asarray(v)[:, -1].tolist() for k, v in metrics.items()},
         metrics={k: np.asarray(v).tolist() for k, v in metrics.items()},
-        wall_s=wall, device=str(jax.devices()[0].device_kind), versions=_versions(),
+        wall_s=float(wall_s), device=str(jax.devices()[0].device_kind), versions=_versions(),
         date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"))
     if trained_before is not None:  # this process only evaluated: the training's own record is kept beside
         rec["trained_before"] = trained_before

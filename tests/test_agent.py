@@ -117,8 +117,7 @@ def test_episodes_one_at_a_time_equal_the_vmapped_batch(trained):
         np.testing.assert_allclose(a, b, atol=1e-5)
     # Batched and single arithmetic round differently, so a solve may stop one iteration apart.
     assert np.all(np.abs(out["vmap"][2] - out["map"][2]) <= 1)
-    same = "map" if jax.default_backend() == "cpu" else "vmap"  # "auto" is one of the two, by backend
-    for a, b in zip(out["auto"], out[same]):
+    for a, b in zip(out["auto"], out["vmap"]):  # "auto": 2 episodes are one group of <= 16, i.e. vmap
         np.testing.assert_array_equal(a, b)
 
 
