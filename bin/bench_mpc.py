@@ -10,7 +10,7 @@ planner's static settings (``mpc_guess``, ``ilqr_cost_tol``, ``ilqr_line_search`
     python bin/bench_mpc.py runs/p3 --episodes 16
     python bin/bench_mpc.py fresh:pendulum:pole_mass=3 --length 200
     python bin/bench_mpc.py runs/p3 --variants bc:none:parallel,warm:1e-4:backtracking --json out.json
-    python bin/bench_mpc.py runs/p3 --episodes 48 --length 200 --variants bc:none:parallel:vmap,bc:none:parallel:auto
+    python bin/bench_mpc.py runs/p3 --episodes 48 --length 150 --variants bc:none:parallel:vmap,bc:none:parallel:map
 """
 
 from __future__ import annotations
@@ -38,7 +38,7 @@ def main(argv=None) -> int:
     p.add_argument("--variants", default="bc:none:parallel,warm:none:parallel,bc:1e-4:parallel,warm:1e-4:parallel,"
                    "bc:none:backtracking,warm:1e-4:backtracking",
                    help="comma-separated GUESS:TOL:SEARCH[:EPISODES] (GUESS bc|warm; TOL none or a relative cost "
-                        "tolerance; SEARCH parallel|backtracking; EPISODES vmap (default)|map|auto, "
+                        "tolerance; SEARCH parallel|backtracking; EPISODES vmap (default)|map, "
                         "TrainConfig.episode_batching)")
     p.add_argument("--json", type=pathlib.Path)
     args = p.parse_args(argv)

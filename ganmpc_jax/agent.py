@@ -244,28 +244,6 @@ class EpisodeState(NamedTuple):
     mpc: MPCCarry
 
 
-AUTO_GROUP = 16  # episodes per vmapped group under episode_batching="auto" on a CPU
-
-
-def _in_groups(batched_fn, args, group: int):
-    """``batched_fn(*args)`` over the leading axis in groups of at most ``group``, one group after
-    another (``lax.map``): the same results as one call, with a working set that stays in a CPU's
-    caches. The last group is padded with copies of the first element; the padding is dropped."""
-    num = jax.tree.leaves(args)[0].shape[0]
-    groups = -(-num // group)
-    size = -(-num // groups)  # equal groups: 50 episodes -> 4 groups of 13, 2 of them padding
-    pad = groups * size - num
-    if groups == 1:
-        return batched_fn(*args)
-
-    def split(x):
-        x = jnp.concatenate([x, jnp.repeat(x[:1], pad, axis=0)]) if pad else x
-        return x.reshape((groups, size) + x.shape[1:])
-
-    out = jax.lax.map(lambda a: batched_fn(*a), jax.tree.map(split, args))
-    return jax.tree.map(lambda x: x.reshape((groups * size,) + x.shape[2:])[:num], out)
-
-
 def make_episode_chunks(models: Models):
     """``(start, advance)``: episodes in the real env with the policy, in pieces of any length.
 
@@ -295,11 +273,8 @@ def make_episode_chunks(models: Models):
             (env_state, carry), out = jax.lax.scan(step, (env_state, carry), None, length=steps)
             return EpisodeState(env_state, carry), out
 
-        batching = models.config.episode_batching
-        if batching == "map":  # one episode at a time: each solve exits on its own
+        if models.config.episode_batching == "map":  # one episode at a time: each solve exits on its own
             return jax.lax.map(lambda a: episode(*a), (states.env, states.mpc))
-        if batching == "auto" and jax.default_backend() == "cpu":  # resolved when traced
-            return _in_groups(jax.vmap(episode), (states.env, states.mpc), AUTO_GROUP)
         return jax.vmap(episode)(states.env, states.mpc)
 
     return start, advance

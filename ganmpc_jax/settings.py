@@ -39,7 +39,7 @@ CHOICES: dict[str, tuple[Any, ...]] = {
     "stage_cost": ("track", "flow"),
     "mpc_guess": ("bc", "warm"),
     "ilqr_line_search": ("parallel", "backtracking", "auto"),
-    "episode_batching": ("vmap", "map", "auto"),
+    "episode_batching": ("vmap", "map"),
 }
 
 
@@ -109,11 +109,10 @@ class TrainConfig:
         ``parallel``.
       episode_batching: how the evaluation's episodes share the device: ``vmap`` (one batched
         program: a converged iLQR solve then waits for the slowest of the batch) or ``map`` (one
-        episode after another, each solve stopping when it converges) or ``auto`` (on the CPU
-        backend ``vmap`` in groups of at most 16 episodes, one group after another, so that the
-        batch's working set stays in the caches; ``vmap`` elsewhere). The same results either way
-        (up to rounding), so a table cell's saved seeds do not depend on it (BENCHMARKS.md,
-        "Evaluation speed"). Ours: ``vmap``; pendulum ``auto``.
+        episode after another, each solve stopping when it converges). The same results either
+        way (up to rounding), so a table cell's saved seeds do not depend on it. A probe found ``map`` 2.2x
+        slower than ``vmap`` for a trained pendulum policy on a 2-core CPU, and vmapped groups of
+        16 episodes 0.88x as fast as one vmap of 48 (BENCHMARKS.md, "Evaluation speed"). Ours: ``vmap``.
       gen_rollout: the generator's trajectories: ``receding`` (P-1 MPC solves, each applying
         its first action: Section 4) or ``plan`` (the first P states of one solve from the
         window's first state, as the authors' code does: P-1 times cheaper; needs P <= H + 1).

@@ -107,7 +107,7 @@ def test_episodes_one_at_a_time_equal_the_vmapped_batch(trained):
 
     physics = envs.physics_params("pendulum", pole_mass=2.0)
     out = {}
-    for batching in ("vmap", "map", "auto"):
+    for batching in ("vmap", "map"):
         start, advance = make_episode_chunks(_models(cfg, episode_batching=batching, mpc_guess="warm",
                                                      ilqr_iterations=3, ilqr_cost_tol=1e-4))
         run = jax.jit(lambda k, start=start, advance=advance: advance(policy, start(k, physics, 2), physics, 4))
@@ -117,8 +117,6 @@ def test_episodes_one_at_a_time_equal_the_vmapped_batch(trained):
         np.testing.assert_allclose(a, b, atol=1e-5)
     # Batched and single arithmetic round differently, so a solve may stop one iteration apart.
     assert np.all(np.abs(out["vmap"][2] - out["map"][2]) <= 1)
-    for a, b in zip(out["auto"], out["vmap"]):  # "auto": 2 episodes are one group of <= 16, i.e. vmap
-        np.testing.assert_array_equal(a, b)
 
 
 def test_settings_layer_paper_then_ours_then_preset():
@@ -130,7 +128,6 @@ def test_settings_layer_paper_then_ours_then_preset():
         assert set(paper_settings(task)) <= set(STATIC_KEYS + HPARAM_KEYS)
     cfg, hp = config_lib.resolve("pendulum", "gan-mpc", "paper")
     assert (cfg.stage_cost, cfg.action_ref, hp.action_weight) == ("flow", "zero", pytest.approx(0.01))
-    assert cfg.episode_batching == "auto" and config_lib.resolve("cartpole", "gan-mpc", "paper")[0].episode_batching == "vmap"
     cfg, hp = config_lib.resolve("cartpole", "gan-mpc", "paper")  # ours for cartpole: Algorithm 1 literally
     assert (cfg.stage_cost, cfg.action_ref, cfg.disc_steps, hp.lr) == ("track", "zero", 1, pytest.approx(1e-5))
     cfg, hp = config_lib.resolve("cheetah", "gan-mpc", "paper")  # no per-task choices: library defaults
@@ -199,22 +196,3 @@ def test_terminal_value_is_fitted_at_init_and_pulls_the_plan_towards_it(pendulum
     v_plan = value(policy.value, result.xs[:, -1])
     v_guess = value(policy.value, jax.vmap(guess_end)(starts))
     assert np.all(np.asarray(v_plan) >= np.asarray(v_guess) - 1e-4) and float(jnp.sum(v_plan - v_guess)) > 0
-
-
-@pytest.mark.parametrize("num", [3, 8, 10, 33])
-def test_episodes_in_groups_equal_one_vmapped_call(num):
-    """``episode_batching="auto"`` on a CPU runs the episodes in vmapped groups one after another
-    (padded to equal groups): the same outputs as one call, pytrees and empty leaves included."""
-    from ganmpc_jax.agent import _in_groups
-
-    def one(x, tree):
-        return {"y": jnp.sin(x) * tree["w"], "n": tree["w"].sum() + x.sum()}, tree["empty"]
-
-    x = jnp.arange(num * 2, dtype=jnp.float32).reshape(num, 2)
-    tree = {"w": jnp.linspace(0.0, 1.0, num)[:, None] * jnp.ones((num, 2)), "empty": jnp.zeros((num, 0))}
-    want = jax.vmap(one)(x, tree)
-    got = _in_groups(jax.vmap(one), (x, tree), 4)
-    assert jax.tree.structure(got) == jax.tree.structure(want)
-    for a, b in zip(jax.tree.leaves(got), jax.tree.leaves(want)):
-        assert a.shape == b.shape
-        np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-6)

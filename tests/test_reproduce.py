@@ -147,17 +147,17 @@ def test_reproduce_several_tables_skips_those_without_a_cell(capsys, tmp_path):
 
 def test_how_episodes_share_the_device_changes_neither_a_cells_folder_nor_its_record():
     """``episode_batching`` changes how evaluation runs, not what it computes: saved seeds and
-    records made with ``vmap`` still count for a cell resolved with ``map`` or ``auto``."""
+    records made with ``vmap`` still count for a cell evaluated with ``map``."""
     cell = reproduce.cells("pendulum", ["gan-mpc"], ["P2"])[0]
     folders, settings = set(), {}
-    for batching in ("vmap", "map", "auto"):
+    for batching in ("vmap", "map"):
         cfg, hp = reproduce._resolve(cell, "paper", {"episode_batching": batching})
         folders.add(reproduce.cell_dir("runs", cell, cfg, hp).name)
         settings[batching] = (cfg.to_dict(), hp.to_dict())
     assert len(folders) == 1
-    over = {"episode_batching": "auto"}
+    over = {"episode_batching": "map"}
     rec = dict(algo="gan-mpc", variant={"pole_mass": 2.0}, preset="paper", seeds=[0, 1, 2], overrides=over,
                config=settings["vmap"][0], hparams=settings["vmap"][1])
-    assert reproduce._same_settings(rec, cell, 3, "paper", over, settings["auto"])
-    cfg, _ = reproduce._resolve(cell, "paper", {"episode_batching": "auto", "terminal_value": 0.0})
-    assert not reproduce._same_settings(rec, cell, 3, "paper", over, (cfg.to_dict(), settings["auto"][1]))
+    assert reproduce._same_settings(rec, cell, 3, "paper", over, settings["map"])
+    cfg, _ = reproduce._resolve(cell, "paper", {"episode_batching": "map", "terminal_value": 0.0})
+    assert not reproduce._same_settings(rec, cell, 3, "paper", over, (cfg.to_dict(), settings["map"][1]))
