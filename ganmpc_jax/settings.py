@@ -110,9 +110,9 @@ class TrainConfig:
       episode_batching: how the evaluation's episodes share the device: ``vmap`` (one batched
         program: a converged iLQR solve then waits for the slowest of the batch) or ``map`` (one
         episode after another, each solve stopping when it converges). The same results either
-        way (up to rounding), so a table cell's saved seeds do not depend on it. A probe found ``map`` 2.2x
-        slower than ``vmap`` for a trained pendulum policy on a 2-core CPU, and vmapped groups of
-        16 episodes 0.88x as fast as one vmap of 48 (BENCHMARKS.md, "Evaluation speed"). Ours: ``vmap``.
+        way (up to rounding), so a table cell's saved seeds do not depend on it. For a trained
+        pendulum policy on a 2-core CPU, vmapped groups of 16 episodes ran 0.88x as fast as one
+        vmap of 48 (BENCHMARKS.md, "Evaluation speed"). Ours: ``vmap``.
       gen_rollout: the generator's trajectories: ``receding`` (P-1 MPC solves, each applying
         its first action: Section 4) or ``plan`` (the first P states of one solve from the
         window's first state, as the authors' code does: P-1 times cheaper; needs P <= H + 1).
