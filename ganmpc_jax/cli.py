@@ -170,8 +170,8 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--set", metavar="KEY=VALUE,...", help="change settings for every cell (static settings or "
                    "hyperparameters, e.g. action_ref=guess,action_weight=0.03), for an ablation table; the records "
                    "keep them as 'overrides' and the markdown lists them")
-    r.add_argument("--quiet", action="store_true", help="one line per cell instead of one per training iteration "
-                   "and evaluation tenth (the progress lines come from host callbacks, so without --quiet JAX "
+    r.add_argument("--quiet", action="store_true", help="a few lines per cell (start, saved, result) instead of "
+                   "one per training iteration and evaluation tenth as well (the progress lines come from host callbacks, so without --quiet JAX "
                    "does not write the cells' programs to the persistent compilation cache)")
 
     w = sub.add_parser("sweep", help="a grid of physics x hyperparameters x seeds as one vmapped run; a run "
@@ -211,7 +211,8 @@ def _parser() -> argparse.ArgumentParser:
                        "eval-<checkpoint>-<seed>-<episodes>.json; the training-time eval.json stays)")
     e.add_argument("run_dir", type=pathlib.Path)
     e.add_argument("--episodes", type=int, help="default: the run's eval_episodes (paper: 50)")
-    e.add_argument("--seed", type=int, default=1_000_000)
+    e.add_argument("--seed", type=int, help="evaluation key (default: the run's own, eval_seed(training seed) = "
+                   "1000000 + seed, the one its training-time evaluation and its table cell used)")
 
     x = sub.add_parser("expert", help="train a demonstrator (brax SAC) with default physics")
     x.add_argument("--task", required=True, choices=TASKS)
@@ -640,13 +641,16 @@ def cmd_eval(args) -> int:
 
     if args.episodes is not None and args.episodes < 1:
         raise CliError(f"--episodes must be >= 1, got {args.episodes}")
+    from ganmpc_jax.evaluate import eval_seed
+
     resolved, models, hparams, physics_params, data, step, state = load_state(args.run_dir)
     episodes = args.episodes if args.episodes is not None else models.config.eval_episodes
-    result = _evaluate(models, policy_of(state, hparams), physics_params, args.seed, episodes,
+    seed = args.seed if args.seed is not None else eval_seed(int(resolved.get("seed", 0)))
+    result = _evaluate(models, policy_of(state, hparams), physics_params, seed, episodes,
                        models.config.eval_len, data.demo_return)
     result.update(checkpoint=step, date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"))
     # One file per (checkpoint, seed, episodes): the training-time eval.json is never replaced.
-    out = args.run_dir / f"eval-{step}-{args.seed}-{episodes}.json"
+    out = args.run_dir / f"eval-{step}-{seed}-{episodes}.json"
     _write_json(out, result)
     print(f"wrote {out}", file=sys.stderr)
     print(f"checkpoint {step}: return {result['mean']:.1f} +- {result['std']:.1f} over {episodes} episodes; "

@@ -7,16 +7,20 @@ The imitators and the paper's numbers come from the task's ``configs/<task>.json
 
 Between the two calls each seed's trained state is saved as a run folder,
 ``<out>/runs/<table>/<label>_<algo>_<settings hash>/seed<k>/`` (orbax checkpoint, ``config.json``,
-``metrics.json``), which ``ganmpc-jax eval`` / ``render`` take. Each finished cell is appended to
-``<out>/<table>.json`` at once, so an interrupted table resumes where it stopped (``resume=True``
-skips cells already recorded with the same settings, and a cell cut short in its evaluation is
-evaluated from its saved seeds without training again). A record::
+``metrics.json``), which ``ganmpc-jax eval`` / ``render`` take, and after the second each seed's
+evaluation, named as ``ganmpc-jax eval`` names it (``eval-<n_mpc>-<eval seed>-<episodes>.json``).
+Each finished cell is appended to ``<out>/<table>.json`` at once, so an interrupted table resumes
+where it stopped: ``resume=True`` skips cells already recorded with the same settings, a cell cut
+short in its evaluation is evaluated from its saved seeds without training again, and seeds with a
+saved evaluation are not evaluated again (on a machine of several cores, ``ganmpc-jax eval
+<cell folder>/seed<k>`` per core, then the same ``reproduce`` command, assembles the cell). A record::
 
     {variant, label, algo, observed ("full" | "partial"), mean, std (of the per-seed means),
      seed_means, returns, episode_std (mean over seeds of the per-episode std), seeds, episodes,
      length, demonstrator_return, paper: [mean, std] | null, preset, config, hparams, overrides,
      metrics_last, metrics (each per seed and iteration), wall_s, device, versions, date,
-     trained_before (only when the seeds were restored, not trained: each seed's training record)}
+     trained_before (only when the seeds were restored, not trained: each seed's training record),
+     evaluated_before (only when some seeds' evaluations were read, not run: their wall_s, device, date)}
 
 With a ``log`` function, a cell reports from inside its compiled call: one line per training
 iteration (all seeds' means of a few metrics) and per tenth of the evaluation.
@@ -38,7 +42,7 @@ from typing import Any, Callable
 import jax
 import numpy as np
 
-from ganmpc_jax import config as config_lib, demos as demos_lib, envs
+from ganmpc_jax import config as config_lib, demos as demos_lib, envs, evaluate as evaluate_lib
 from ganmpc_jax.agent import make_models
 from ganmpc_jax.evaluate import eval_seed, relative_reward
 from ganmpc_jax.runs import IN_MEMORY, load_trained, save_trained
@@ -153,17 +157,20 @@ def train_then_evaluate(models, batched: tuple[bool, bool], progress: CellProgre
 
 def run_cell(cell: Cell, *, seeds: int, preset: str = "paper", overrides: dict | None = None,
              demos=None, log: Callable[[str], None] | None = None, runs_dir: pathlib.Path | None = None,
-             demos_ref: str | None = None) -> dict:
+             demos_ref: str | None = None, progress: bool = True) -> dict:
     """Trains and evaluates ``seeds`` imitators of one cell in one compiled, vmapped call; with
-    ``log``, it reports each training iteration and evaluation piece (:class:`CellProgress`).
+    ``log``, it reports what it saved and read, and with ``progress`` too each training iteration
+    and evaluation piece (:class:`CellProgress`, from host callbacks inside the compiled calls).
 
-    With ``runs_dir``, training and evaluation are two programs (:func:`train_then_evaluate`) and
-    each seed's trained state is saved between them as a run folder,
-    ``<runs_dir>/<label>_<algo>_<settings hash>/seed<k>/`` (``config.json``, ``metrics.json``,
-    ``checkpoints/<n_mpc>/``; ``demos_ref`` is the demonstrations' path recorded there, ``None`` for
-    the shipped set), which ``ganmpc-jax eval`` and ``render`` take. A cell whose seeds are all
-    saved there with the same settings is not trained again: its states are restored and evaluated
-    (a cell cut short in its evaluation resumes there)."""
+    With ``runs_dir``, training and evaluation are two programs and each seed's trained state is
+    saved between them as a run folder, ``<runs_dir>/<label>_<algo>_<settings hash>/seed<k>/``
+    (``config.json``, ``metrics.json``, ``checkpoints/<n_mpc>/``; ``demos_ref`` is the
+    demonstrations' path recorded there, ``None`` for the shipped set), which ``ganmpc-jax eval``
+    and ``render`` take. A cell whose seeds are all saved there with the same settings is not
+    trained again: its states are restored. Each seed's evaluation is saved there too, as
+    ``ganmpc-jax eval`` names it (:func:`seed_eval_path`), and a seed with one is not evaluated
+    again: a cell cut short in its evaluation, or whose seeds were evaluated in other processes
+    (``ganmpc-jax eval <folder>/seed<k>``, one per core), is assembled from them."""
     cfg, hp = _resolve(cell, preset, overrides)
     data = demo_data(demos if demos is not None else demos_lib.load(cell.task), cfg)
     models = make_models(cfg)
@@ -172,40 +179,105 @@ def run_cell(cell: Cell, *, seeds: int, preset: str = "paper", overrides: dict |
     eval_keys = jax.numpy.stack([jax.random.PRNGKey(eval_seed(s)) for s in range(seeds)])
 
     t0 = time.time()
-    progress = None if log is None else CellProgress(f"{cell.label} {cell.algo}", seeds, cfg.n_mpc, log)
-    trained_before = None
+    name = f"{cell.label} {cell.algo}"
+    progress = None if log is None or not progress else CellProgress(name, seeds, cfg.n_mpc, log)
     if runs_dir is None:
         returns, metrics = run_grid(models, (False, False), progress, train_keys, eval_keys, hp, physics, data)
-    else:
-        folders = [cell_dir(runs_dir, cell, cfg, hp) / f"seed{k}" for k in range(seeds)]
-        saved = load_trained(folders, models, hp, data)
-        if saved is None:
-            def save(states, metrics):
-                for k, folder in enumerate(folders):
-                    save_trained(folder, config=cfg, hparams=hp, physics=dict(cell.physics), seed=k, preset=preset,
-                                 demos=demos_ref, state=jax.tree.map(lambda x: x[k], states),
-                                 metrics={m: np.asarray(v)[k] for m, v in metrics.items()}, train_wall_s=time.time() - t0)
-                if log is not None:
-                    log(f"  {cell.label} {cell.algo}: trained in {time.time() - t0:.0f}s; checkpoints in {folders[0].parent}")
+        return cell_record(cell, cfg, hp, returns, metrics, float(data.demo_return), time.time() - t0,
+                           preset=preset, overrides=overrides)
 
-            returns, metrics = train_then_evaluate(models, (False, False), progress, train_keys, eval_keys, hp,
-                                                   physics, data, on_trained=save)
-        else:
-            states, metrics, trained_before = saved
-            if log is not None:
-                log(f"  {cell.label} {cell.algo}: trained before ({folders[0].parent}); evaluating")
-            with listening(progress):
-                returns = jax.block_until_ready(
-                    compiled_eval_grid(models, (False, False), progress is not None)(eval_keys, states, hp, physics))
+    folders = [cell_dir(runs_dir, cell, cfg, hp) / f"seed{k}" for k in range(seeds)]
+    saved = load_trained(folders, models, hp, data)
+    trained_before = None
+    if saved is None:
+        with listening(progress):
+            states, metrics = jax.block_until_ready(
+                compiled_train_grid(models, (False, False), progress is not None)(train_keys, hp, physics, data))
+        for k, folder in enumerate(folders):
+            save_trained(folder, config=cfg, hparams=hp, physics=dict(cell.physics), seed=k, preset=preset,
+                         demos=demos_ref, state=jax.tree.map(lambda x: x[k], states),
+                         metrics={m: np.asarray(v)[k] for m, v in metrics.items()}, train_wall_s=time.time() - t0)
+        if log is not None:
+            log(f"  {name}: trained in {time.time() - t0:.0f}s; checkpoints in {folders[0].parent}")
+    else:
+        states, metrics, trained_before = saved
+        if log is not None:
+            log(f"  {name}: trained before ({folders[0].parent})")
+
+    done = {k: r for k in range(seeds) if (r := read_seed_eval(folders[k], cfg, k, log)) is not None}
+    todo = [k for k in range(seeds) if k not in done]
+    if done and log is not None:
+        log(f"  {name}: seed(s) {', '.join(map(str, sorted(done)))} evaluated before "
+            f"({seed_eval_path(folders[0], cfg, 0).name} and the like); evaluating {todo or 'none'}")
+    if todo:
+        t_eval = time.time()
+        if progress is not None:
+            progress.seeds = len(todo)  # the evaluation's events come once per seed evaluated
+        pick = np.asarray(todo)
+        with listening(progress):
+            fresh = np.asarray(jax.block_until_ready(compiled_eval_grid(models, (False, False), progress is not None)(
+                eval_keys[pick], jax.tree.map(lambda x: x[pick], states), hp, physics)))
+        for i, k in enumerate(todo):
+            done[k] = write_seed_eval(folders[k], cfg, k, fresh[i], float(data.demo_return),
+                                      wall_s=(time.time() - t_eval) / len(todo), seeds_together=len(todo))
+    returns = np.stack([np.asarray(done[k]["returns"], np.float64) for k in range(seeds)])
+    evaluated_before = [{key: done[k].get(key) for key in ("wall_s", "device", "date", "seeds_together")}
+                        for k in range(seeds) if k not in todo]
     return cell_record(cell, cfg, hp, returns, metrics, float(data.demo_return), time.time() - t0, preset=preset,
-                       overrides=overrides, trained_before=trained_before)
+                       overrides=overrides, trained_before=trained_before, evaluated_before=evaluated_before or None)
+
+
+def seed_eval_path(folder: pathlib.Path, cfg, seed: int) -> pathlib.Path:
+    """Where a cell's seed ``seed`` keeps its evaluation: the name ``ganmpc-jax eval <folder>``
+    gives it (``eval-<checkpoint>-<eval seed>-<episodes>.json``), so the two are interchangeable."""
+    return pathlib.Path(folder) / f"eval-{cfg.n_mpc}-{eval_seed(seed)}-{cfg.eval_episodes}.json"
+
+
+def write_seed_eval(folder: pathlib.Path, cfg, seed: int, returns, demo_return: float, *, wall_s: float,
+                    seeds_together: int) -> dict:
+    """Saves one seed's evaluation (:func:`ganmpc_jax.evaluate.record`, as ``ganmpc-jax eval``
+    writes it) and returns it. ``wall_s``: this seed's share of an evaluation of
+    ``seeds_together`` seeds in one vmapped call."""
+    rec = evaluate_lib.record(returns, demo_return, seed=eval_seed(seed), length=cfg.eval_len, wall_s=wall_s)
+    rec.update(checkpoint=int(cfg.n_mpc), seeds_together=int(seeds_together), device=str(jax.devices()[0].device_kind),
+               versions=_versions(), date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"))
+    path = seed_eval_path(folder, cfg, seed)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(rec, indent=1))
+    tmp.replace(path)
+    return rec
+
+
+def read_seed_eval(folder: pathlib.Path, cfg, seed: int, log: Callable[[str], None] | None = None) -> dict | None:
+    """Seed ``seed``'s saved evaluation, or ``None`` where there is none or it does not hold
+    ``eval_episodes`` finite returns of ``eval_len`` steps with the seed's evaluation key (a
+    corrupt or partial file is said in ``log`` and evaluated again)."""
+    path = seed_eval_path(folder, cfg, seed)
+    if not path.is_file():
+        return None
+    try:
+        rec = json.loads(path.read_text())
+        returns = np.asarray(rec["returns"], np.float64)
+        ok = (rec["seed"] == eval_seed(seed) and rec["length"] == cfg.eval_len
+              and returns.shape == (cfg.eval_episodes,) and np.all(np.isfinite(returns)))
+    except (json.JSONDecodeError, KeyError, TypeError, ValueError) as e:
+        ok, why = False, f"unreadable ({e})"
+    else:
+        why = "not this cell's evaluation (seed, length or episodes differ)"
+    if not ok:
+        if log is not None:
+            log(f"  {path}: {why}; evaluated again")
+        return None
+    return rec
 
 
 def cell_record(cell: Cell, cfg, hp, returns, metrics: dict, demo_return: float, wall_s: float, *,
-                preset: str = "paper", overrides: dict | None = None, trained_before: list | None = None) -> dict:
+                preset: str = "paper", overrides: dict | None = None, trained_before: list | None = None,
+                evaluated_before: list | None = None) -> dict:
     """A cell's record in ``<table>.json`` from its seeds' returns ``(seeds, episodes)`` and training
     metrics ``{name: (seeds, iterations)}``; ``trained_before``: the seeds' ``trained.json``, for a
-    cell this process only evaluated."""
+    cell this process did not train; ``evaluated_before``: the wall time, device and date of each
+    seed evaluation this process did not run (its ``wall_s`` leaves them out)."""
     returns = np.asarray(returns, np.float64)  # (seeds, episodes)
     demo = float(demo_return)
     if not demo > 0:
@@ -226,6 +298,8 @@ def cell_record(cell: Cell, cfg, hp, returns, metrics: dict, demo_return: float,
         date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"))
     if trained_before is not None:  # this process only evaluated: the training's own record is kept beside
         rec["trained_before"] = trained_before
+    if evaluated_before is not None:
+        rec["evaluated_before"] = evaluated_before
     return rec
 
 
@@ -319,7 +393,7 @@ def reproduce(task: str, *, algos, seeds: int, out: pathlib.Path, preset: str = 
         why = " (recorded with other settings: rerun)" if stale else ""
         log(f"[{i + 1}/{len(todo)}] {cell.label} {cell.algo}: {seeds} seed(s) in one compiled call{why} ...")
         rec = run_cell(cell, seeds=seeds, preset=preset, overrides=overrides, demos=demos,
-                       log=None if quiet else log, runs_dir=out / "runs" / task, demos_ref=demos_ref)
+                       log=log, progress=not quiet, runs_dir=out / "runs" / task, demos_ref=demos_ref)
         records = [r for r in records if not _same_cell(r, cell, seeds, preset, over)] + [rec]
         tmp = path.with_name(path.name + ".tmp")
         tmp.write_text(json.dumps(records, indent=1))

@@ -10,7 +10,7 @@ import jax
 import numpy as np
 import pytest
 
-from ganmpc_jax import cli, load_policy
+from ganmpc_jax import cli, evaluate, load_policy
 from ganmpc_jax.runs import load_state
 
 TINY_FLAGS = ["--num-demos", "4", "--traj-len", "20", "--n-mpc", "2", "--horizon", "3", "--gen-len", "3",
@@ -77,6 +77,10 @@ def test_eval_command_reevaluates_and_keeps_the_training_record(run_dir, capsys)
     ev = json.loads((run_dir / "eval-2-7-2.json").read_text())
     assert ev["checkpoint"] == 2 and ev["episodes"] == 2 and ev["seed"] == 7
     assert "relative reward" in capsys.readouterr().out
+    # Without --seed: the run's own evaluation key, the one its training-time evaluation used.
+    assert cli.main(["eval", str(run_dir)]) == 0
+    own = json.loads((run_dir / f"eval-2-{evaluate.eval_seed(3)}-{ev['episodes']}.json").read_text())
+    assert own["returns"] == pytest.approx(json.loads(before)["returns"], rel=1e-5)
 
 
 def test_load_policy_drives_dm_control(run_dir):

@@ -80,6 +80,20 @@ def test_a_tiny_table_records_resumes_and_renders(tmp_path):
     assert [d.name for d in seed_dirs] == ["seed0", "seed1"] and (seed_dirs[1] / "checkpoints").is_dir()
     with pytest.raises(runs.RunError, match="in memory"):  # demonstrations passed as arrays: said, not guessed
         runs.load_state(seed_dirs[1])
+    # Each seed's evaluation is saved as `ganmpc-jax eval` names it; a seed with one is not evaluated again,
+    # one whose file is corrupt is (alone), and the cell comes out the same.
+    cfg = reproduce._resolve(reproduce.cells("cartpole", ["bc"], [rows[1]])[0], "smoke", TINY)[0]
+    saved = [json.loads(reproduce.seed_eval_path(f, cfg, k).read_text()) for k, f in enumerate(seed_dirs)]
+    assert [e["seed"] for e in saved] == [1_000_000, 1_000_001] and saved[1]["returns"] == third[1]["returns"][1]
+    reproduce.seed_eval_path(seed_dirs[0], cfg, 0).write_text('{"returns": [1.0')  # cut mid-write
+    logs.clear()
+    fourth = reproduce.reproduce("cartpole", algos=["bc"], seeds=2, out=tmp_path, preset="smoke", overrides=TINY,
+                                 variants=[rows[1]], demos=d, log=logs.append, resume=False)
+    assert any("unreadable" in s for s in logs) and any("seed(s) 1 evaluated before" in s and "evaluating [0]" in s
+                                                         for s in logs)
+    assert len(fourth[-1]["evaluated_before"]) == 1 and fourth[-1]["returns"][1] == third[1]["returns"][1]
+    assert fourth[-1]["seed_means"] == pytest.approx(recs[1]["seed_means"], rel=1e-5)
+    assert json.loads(reproduce.seed_eval_path(seed_dirs[0], cfg, 0).read_text())["seed"] == 1_000_000  # rewritten
     md = reproduce.write_markdown("cartpole", recs, tmp_path / "cartpole.md")
     assert "| P3 C2.5 D1.5 |" in md and "0.522" in md and "not run" in md  # paper BC there: 0.522
     assert "(old settings)" not in md and "[" not in md.split("|---|")[1]
