@@ -111,8 +111,8 @@ class TrainConfig:
         program: a converged iLQR solve then waits for the slowest of the batch) or ``map`` (one
         episode after another, each solve stopping when it converges). The same results either
         way (up to rounding), so a table cell's saved seeds do not depend on it. For a trained
-        pendulum policy on a 2-core CPU, vmapped groups of 16 episodes ran 0.88x as fast as one
-        vmap of 48 (BENCHMARKS.md, "Evaluation speed"). Ours: ``vmap``.
+        pendulum policy on a 2-core CPU, vmapped groups of 16 episodes (a mode tried at 00d2494
+        and dropped) ran 0.88x as fast as one vmap of 48 (BENCHMARKS.md, "Evaluation speed"). Ours: ``vmap``.
       gen_rollout: the generator's trajectories: ``receding`` (P-1 MPC solves, each applying
         its first action: Section 4) or ``plan`` (the first P states of one solve from the
         window's first state, as the authors' code does: P-1 times cheaper; needs P <= H + 1).

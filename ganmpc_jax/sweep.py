@@ -34,7 +34,6 @@ from ganmpc_jax.train import demo_data
 __all__ = ["IN_MEMORY", "grid", "run_sweep"]
 
 
-
 def grid(physics: dict[str, list], hparams: dict[str, list], seeds: int, first_seed: int = 0) -> list[dict]:
     """Every combination: ``[{"physics": {...}, "hparams": {...}, "seed": s}]`` (seeds innermost),
     seeds ``first_seed .. first_seed + seeds - 1`` (tune on seeds >= 100, apart from the tables' 0, 1, 2)."""
