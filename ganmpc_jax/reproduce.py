@@ -204,7 +204,9 @@ def run_cell(cell: Cell, *, seeds: int, preset: str = "paper", overrides: dict |
         if log is not None:
             log(f"  {name}: trained before ({folders[0].parent})")
 
-    done = {k: r for k in range(seeds) if (r := read_seed_eval(folders[k], cfg, k, log)) is not None}
+    # Saved evaluations count only for seeds restored, not for seeds this process trained afresh.
+    done = {} if saved is None else {
+        k: r for k in range(seeds) if (r := read_seed_eval(folders[k], cfg, k, log)) is not None}
     todo = [k for k in range(seeds) if k not in done]
     if done and log is not None:
         log(f"  {name}: seed(s) {', '.join(map(str, sorted(done)))} evaluated before "
