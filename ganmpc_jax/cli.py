@@ -648,7 +648,12 @@ def cmd_eval(args) -> int:
     seed = args.seed if args.seed is not None else eval_seed(int(resolved.get("seed", 0)))
     result = _evaluate(models, policy_of(state, hparams), physics_params, seed, episodes,
                        models.config.eval_len, data.demo_return)
-    result.update(checkpoint=step, date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"))
+    import jax
+
+    from ganmpc_jax.versions import versions
+
+    result.update(checkpoint=step, device=str(jax.devices()[0].device_kind), versions=versions(),
+                  date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"))
     # One file per (checkpoint, seed, episodes): the training-time eval.json is never replaced.
     out = args.run_dir / f"eval-{step}-{seed}-{episodes}.json"
     _write_json(out, result)

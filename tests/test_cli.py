@@ -75,7 +75,7 @@ def test_eval_command_reevaluates_and_keeps_the_training_record(run_dir, capsys)
     assert cli.main(["eval", str(run_dir), "--episodes", "2", "--seed", "7"]) == 0
     assert (run_dir / "eval.json").read_text() == before  # the training-time record stays
     ev = json.loads((run_dir / "eval-2-7-2.json").read_text())
-    assert ev["checkpoint"] == 2 and ev["episodes"] == 2 and ev["seed"] == 7
+    assert ev["checkpoint"] == 2 and ev["episodes"] == 2 and ev["seed"] == 7 and ev["device"] and "jax" in ev["versions"]
     assert "relative reward" in capsys.readouterr().out
     # Without --seed: the run's own evaluation key, the one its training-time evaluation used.
     assert cli.main(["eval", str(run_dir)]) == 0
