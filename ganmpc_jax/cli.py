@@ -636,7 +636,7 @@ def cmd_export(args) -> int:
 
 
 def cmd_eval(args) -> int:
-    from ganmpc_jax.runs import load_state
+    from ganmpc_jax.runs import load_state, save_eval
     from ganmpc_jax.train import policy_of
 
     if args.episodes is not None and args.episodes < 1:
@@ -648,15 +648,8 @@ def cmd_eval(args) -> int:
     seed = args.seed if args.seed is not None else eval_seed(int(resolved.get("seed", 0)))
     result = _evaluate(models, policy_of(state, hparams), physics_params, seed, episodes,
                        models.config.eval_len, data.demo_return)
-    import jax
-
-    from ganmpc_jax.versions import versions
-
-    result.update(checkpoint=step, device=str(jax.devices()[0].device_kind), versions=versions(),
-                  date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"))
     # One file per (checkpoint, seed, episodes): the training-time eval.json is never replaced.
-    out = args.run_dir / f"eval-{step}-{seed}-{episodes}.json"
-    _write_json(out, result)
+    out, _ = save_eval(args.run_dir, result, step)
     print(f"wrote {out}", file=sys.stderr)
     print(f"checkpoint {step}: return {result['mean']:.1f} +- {result['std']:.1f} over {episodes} episodes; "
           f"relative reward {_rel(result)}")

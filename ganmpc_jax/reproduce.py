@@ -45,7 +45,7 @@ import numpy as np
 from ganmpc_jax import config as config_lib, demos as demos_lib, envs, evaluate as evaluate_lib
 from ganmpc_jax.agent import make_models
 from ganmpc_jax.evaluate import eval_seed, relative_reward
-from ganmpc_jax.runs import IN_MEMORY, load_trained, save_trained
+from ganmpc_jax.runs import IN_MEMORY, eval_path, load_trained, save_eval, save_trained
 from ganmpc_jax.versions import versions as _versions
 from ganmpc_jax.train import compiled_eval_grid, compiled_grid, compiled_train_grid, demo_data, listening
 
@@ -219,9 +219,10 @@ def run_cell(cell: Cell, *, seeds: int, preset: str = "paper", overrides: dict |
         with listening(progress):
             fresh = np.asarray(jax.block_until_ready(compiled_eval_grid(models, (False, False), progress is not None)(
                 eval_keys[pick], jax.tree.map(lambda x: x[pick], states), hp, physics)))
+        share = (time.time() - t_eval) / len(todo)
         for i, k in enumerate(todo):
-            done[k] = write_seed_eval(folders[k], cfg, k, fresh[i], float(data.demo_return),
-                                      wall_s=(time.time() - t_eval) / len(todo), seeds_together=len(todo))
+            done[k] = write_seed_eval(folders[k], cfg, k, fresh[i], float(data.demo_return), wall_s=share,
+                                      seeds_together=len(todo))
     returns = np.stack([np.asarray(done[k]["returns"], np.float64) for k in range(seeds)])
     evaluated_before = [{key: done[k].get(key) for key in ("wall_s", "device", "date", "seeds_together")}
                         for k in range(seeds) if k not in todo]
@@ -230,24 +231,19 @@ def run_cell(cell: Cell, *, seeds: int, preset: str = "paper", overrides: dict |
 
 
 def seed_eval_path(folder: pathlib.Path, cfg, seed: int) -> pathlib.Path:
-    """Where a cell's seed ``seed`` keeps its evaluation: the name ``ganmpc-jax eval <folder>``
-    gives it (``eval-<checkpoint>-<eval seed>-<episodes>.json``), so the two are interchangeable."""
-    return pathlib.Path(folder) / f"eval-{cfg.n_mpc}-{eval_seed(seed)}-{cfg.eval_episodes}.json"
+    """Where a cell's seed ``seed`` keeps its evaluation: :func:`ganmpc_jax.runs.eval_path` of its
+    checkpoint, evaluation key and episodes, the file ``ganmpc-jax eval <folder>`` writes, so the
+    two are interchangeable."""
+    return eval_path(folder, cfg.n_mpc, eval_seed(seed), cfg.eval_episodes)
 
 
 def write_seed_eval(folder: pathlib.Path, cfg, seed: int, returns, demo_return: float, *, wall_s: float,
                     seeds_together: int) -> dict:
-    """Saves one seed's evaluation (:func:`ganmpc_jax.evaluate.record`, as ``ganmpc-jax eval``
+    """Saves one seed's evaluation (:func:`ganmpc_jax.runs.save_eval`, as ``ganmpc-jax eval``
     writes it) and returns it. ``wall_s``: this seed's share of an evaluation of
     ``seeds_together`` seeds in one vmapped call."""
     rec = evaluate_lib.record(returns, demo_return, seed=eval_seed(seed), length=cfg.eval_len, wall_s=wall_s)
-    rec.update(checkpoint=int(cfg.n_mpc), seeds_together=int(seeds_together), device=str(jax.devices()[0].device_kind),
-               versions=_versions(), date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"))
-    path = seed_eval_path(folder, cfg, seed)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(rec, indent=1))
-    tmp.replace(path)
-    return rec
+    return save_eval(folder, dict(rec, seeds_together=int(seeds_together)), cfg.n_mpc)[1]
 
 
 def read_seed_eval(folder: pathlib.Path, cfg, seed: int, log: Callable[[str], None] | None = None) -> dict | None:

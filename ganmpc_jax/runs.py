@@ -8,6 +8,7 @@ A run folder holds::
     events.*         TensorBoard event files (the same metrics)
     checkpoints/N/   orbax checkpoints of the whole TrainState after iteration N
     eval.json        {mean, std, episodes, returns, demonstrator_return, relative_reward, ...}
+    eval-C-S-E.json  a later evaluation of checkpoint C with key S over E episodes (:func:`save_eval`)
     trained.json     written last by :func:`save_trained` (sweeps and table cells): the run is complete
 
 :func:`load_policy` turns a run folder into pure, jit-able functions that drive any loop,
@@ -96,6 +97,27 @@ def save_trained(folder: str | pathlib.Path, *, config: TrainConfig, hparams: HP
     (folder / "trained.json").write_text(json.dumps(dict(
         train_wall_s=float(train_wall_s), device=device,
         date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")), indent=1))
+
+
+def eval_path(run_dir: str | pathlib.Path, checkpoint: int, seed: int, episodes: int) -> pathlib.Path:
+    """Where a run folder keeps an evaluation of its checkpoint ``checkpoint`` with evaluation key
+    ``seed`` over ``episodes`` episodes, ``eval-<checkpoint>-<seed>-<episodes>.json`` (``ganmpc-jax
+    eval`` and table cells share it; the training-time ``eval.json`` is another file)."""
+    return pathlib.Path(run_dir) / f"eval-{int(checkpoint)}-{int(seed)}-{int(episodes)}.json"
+
+
+def save_eval(run_dir: str | pathlib.Path, result: dict, checkpoint: int) -> tuple[pathlib.Path, dict]:
+    """Writes one evaluation (:func:`ganmpc_jax.evaluate.record`, whose ``seed`` and ``episodes``
+    name the file) at :func:`eval_path`, stamped with the checkpoint, device, package versions and
+    date, through a temporary file so that a cut write leaves no partial record; returns
+    ``(path, the record as written)``."""
+    rec = dict(result, checkpoint=int(checkpoint), device=str(jax.devices()[0].device_kind), versions=versions(),
+               date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"))
+    path = eval_path(run_dir, checkpoint, rec["seed"], rec["episodes"])
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(rec, indent=1, sort_keys=True) + "\n")
+    tmp.replace(path)
+    return path, rec
 
 
 def load_trained(folders: list[pathlib.Path], models, hparams: HParams, data: DemoData):
