@@ -98,8 +98,9 @@ def _parser() -> argparse.ArgumentParser:
     t.add_argument("--out", type=pathlib.Path, help="run folder (default runs/<task>_<algo>_<physics>_s<seed>)")
     t.add_argument("--preset", default="paper", choices=sorted(PRESETS),
                    help="paper: the paper's Table A.4 with our measured choices where it is silent or its "
-                        "literal reading fails (default; BENCHMARKS.md); paper-literal: Algorithm 1 read "
-                        "literally (1 GAN step each at lr 1e-5, Glorot terminal cost, effort penalty); "
+                        "literal reading fails (default; BENCHMARKS.md); paper-literal: the paper's settings alone, "
+                        "Algorithm 1 read literally (1 GAN step each at lr 1e-5, Glorot terminal cost, effort "
+                        "penalty; no per-task choice of ours); "
                         "smoke: every stage at tiny sizes")
     t.add_argument("--resume", action="store_true", help="continue the run in --out from its newest checkpoint")
     t.add_argument("--demos", type=pathlib.Path, help="demonstration .npz (default: the shipped set of --task)")

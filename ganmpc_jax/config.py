@@ -20,11 +20,11 @@ import jax
 import numpy as np
 from flax import struct
 
-from ganmpc_jax.settings import (ALGOS, CHOICES, HPARAM_KEYS, PRESETS, STATIC_KEYS, TASKS, HParamsSpec,
-                                 TrainConfig, check_physics, expert_settings, our_settings, paper_settings,
+from ganmpc_jax.settings import (ALGOS, CHOICES, HPARAM_KEYS, PRESETS, PRESETS_WITHOUT_OURS, STATIC_KEYS,
+                                 TASKS, HParamsSpec, TrainConfig, check_physics, expert_settings, our_settings, paper_settings,
                                  paper_table, physics_spec)
 
-__all__ = ["ALGOS", "CHOICES", "HPARAM_KEYS", "PRESETS", "STATIC_KEYS", "TASKS", "HParams", "HParamsSpec",
+__all__ = ["ALGOS", "CHOICES", "HPARAM_KEYS", "PRESETS", "PRESETS_WITHOUT_OURS", "STATIC_KEYS", "TASKS", "HParams", "HParamsSpec",
            "TrainConfig", "check_physics", "expert_settings", "our_settings", "paper_settings", "paper_table",
            "physics_spec", "resolve"]
 
@@ -60,7 +60,8 @@ class HParams(HParamsSpec):
 def resolve(task: str, algo: str = "gan-mpc", preset: str = "paper",
             overrides: Mapping[str, Any] | None = None) -> tuple[TrainConfig, HParams]:
     """Paper defaults of ``task``, then our measured per-task choices (``configs/<task>.json``'s
-    ``ours``), then ``preset``, then ``overrides`` (static or traced keys).
+    ``ours``; left out under a preset in ``PRESETS_WITHOUT_OURS``, i.e. ``paper-literal``), then
+    ``preset``, then ``overrides`` (static or traced keys).
 
     Raises:
       ValueError: for an unknown preset or key, or a value out of range, naming it.
@@ -68,7 +69,8 @@ def resolve(task: str, algo: str = "gan-mpc", preset: str = "paper",
     if preset not in PRESETS:
         raise ValueError(f"preset must be one of {list(PRESETS)}, got {preset!r}")
     merged: dict[str, Any] = dict(paper_settings(task))
-    merged.update(our_settings(task))
+    if preset not in PRESETS_WITHOUT_OURS:
+        merged.update(our_settings(task))
     merged.update(PRESETS[preset])
     merged.update(overrides or {})
     unknown = set(merged) - set(STATIC_KEYS) - set(HPARAM_KEYS) - {"task", "algo"}

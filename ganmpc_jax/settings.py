@@ -63,7 +63,8 @@ class TrainConfig:
       traj_len: steps kept of each demonstration and of each imitator rollout (paper: 500).
       n_pre: dynamics pre-training epochs on demonstrator transitions (paper: 2).
       k_rollouts: imitator rollouts in the real env per iteration (paper: K = 1).
-      n_dyn: dynamics fine-tuning epochs per iteration (paper: 2, cheetah 5).
+      n_dyn: dynamics fine-tuning epochs per iteration (paper: 2, cheetah 5; cartpole ours: 20, its
+        configs file's ``ours``: with 2 the closed loop swings from one iteration to the next).
       n_mpc: training iterations (paper: 10, cheetah 20).
       horizon: MPC planning horizon H (paper: 10).
       gen_len: generator rollout length P (paper: 10).
@@ -262,7 +263,7 @@ PRESETS: dict[str, dict[str, Any]] = {
                   batch_size=8, dyn_hidden=(32, 32), cost_hidden=(32, 32), policy_hidden=(32, 32),
                   next_state_hidden=(32, 32), disc_hidden=16, ilqr_iterations=3, bc_epochs=2,
                   ns_epochs=2, disc_steps=5, gen_steps=2, eval_episodes=4, eval_len=50),
-    # The paper read literally where it is silent or where our measured choices differ (see
+    # The paper read literally (the task's ``ours`` choices left out) where it is silent or where our measured choices differ (see
     # BENCHMARKS.md, "Choices"): Glorot terminal cost, effort penalty, Algorithm 1's one step each
     # at lr 1e-5, receding-horizon generator rollouts, N_Psi's path as the target, cold solves of
     # the full iLQR budget with the parallel line search.
@@ -270,6 +271,10 @@ PRESETS: dict[str, dict[str, Any]] = {
                           action_weight=0.01, cost_init_scale=1.0, stage_cost="track", mpc_guess="bc",
                           ilqr_cost_tol=None, ilqr_line_search="parallel"),
 }
+
+# Presets that start from the paper's settings alone, without a task's ``ours`` choices (pendulum's
+# ``flow`` cost and terminal value, cartpole's dynamics epochs): what the paper says, read literally.
+PRESETS_WITHOUT_OURS = frozenset({"paper-literal"})
 
 
 @functools.lru_cache(maxsize=None)

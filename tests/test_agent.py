@@ -130,10 +130,15 @@ def test_settings_layer_paper_then_ours_then_preset():
     assert (cfg.stage_cost, cfg.action_ref, hp.action_weight) == ("flow", "zero", pytest.approx(0.01))
     cfg, hp = config_lib.resolve("cartpole", "gan-mpc", "paper")  # ours for cartpole: Algorithm 1 literally
     assert (cfg.stage_cost, cfg.action_ref, cfg.disc_steps, hp.lr) == ("track", "zero", 1, pytest.approx(1e-5))
+    assert cfg.n_dyn == 20  # cartpole's own dynamics epochs (session 17); the paper's 2 below
     cfg, hp = config_lib.resolve("cheetah", "gan-mpc", "paper")  # no per-task choices: library defaults
-    assert (cfg.stage_cost, cfg.action_ref, hp.action_weight) == ("track", "guess", pytest.approx(0.3))
+    assert (cfg.stage_cost, cfg.action_ref, hp.action_weight, cfg.n_dyn) == ("track", "guess", pytest.approx(0.3), 5)
     lit, _ = config_lib.resolve("pendulum", "gan-mpc", "paper-literal")
     assert (lit.stage_cost, lit.mpc_guess, lit.ilqr_cost_tol, lit.ilqr_line_search) == ("track", "bc", None, "parallel")
+    # paper-literal starts from the paper's settings alone: no task choice of ours survives it
+    assert (lit.terminal_value, lit.n_dyn) == (0.0, 2)
+    lit, lit_hp = config_lib.resolve("cartpole", "gan-mpc", "paper-literal")
+    assert (lit.n_dyn, lit.disc_steps, lit.cost_init_scale, lit_hp.lr) == (2, 1, 1.0, pytest.approx(1e-5))
     over, _ = config_lib.resolve("pendulum", "gan-mpc", "paper", {"stage_cost": "track"})
     assert over.stage_cost == "track"
 
