@@ -263,10 +263,11 @@ PRESETS: dict[str, dict[str, Any]] = {
                   batch_size=8, dyn_hidden=(32, 32), cost_hidden=(32, 32), policy_hidden=(32, 32),
                   next_state_hidden=(32, 32), disc_hidden=16, ilqr_iterations=3, bc_epochs=2,
                   ns_epochs=2, disc_steps=5, gen_steps=2, eval_episodes=4, eval_len=50),
-    # The paper read literally (the task's ``ours`` choices left out) where it is silent or where our measured choices differ (see
-    # BENCHMARKS.md, "Choices"): Glorot terminal cost, effort penalty, Algorithm 1's one step each
-    # at lr 1e-5, receding-horizon generator rollouts, N_Psi's path as the target, cold solves of
-    # the full iLQR budget with the parallel line search.
+    # The paper read literally (the task's ``ours`` choices left out: ``PRESETS_WITHOUT_OURS``) where
+    # it is silent or where our measured choices differ (see BENCHMARKS.md, "Choices"): Glorot
+    # terminal cost, effort penalty, Algorithm 1's one step each at lr 1e-5, receding-horizon
+    # generator rollouts, N_Psi's path as the target, cold solves of the full iLQR budget with the
+    # parallel line search.
     "paper-literal": dict(lr=1e-5, disc_steps=1, gen_steps=1, gen_rollout="receding", action_ref="zero",
                           action_weight=0.01, cost_init_scale=1.0, stage_cost="track", mpc_guess="bc",
                           ilqr_cost_tol=None, ilqr_line_search="parallel"),
