@@ -127,7 +127,9 @@ class CellProgress:
             means = f"; seed means: {text}" if text else ""  # BC has no iterations' metrics to show
             self.log(f"  {self.name}: iteration {key[1]}/{self.iterations} done at {el:.0f}s{means}")
         else:
-            self.log(f"  {self.name}: evaluation {key[1]}/{int(values[1])} steps at {el:.0f}s")
+            so_far = float(np.mean([np.asarray(v[3]) for v in got]))  # each seed's episodes' mean
+            self.log(f"  {self.name}: evaluation {key[1]}/{int(values[1])} steps at {el:.0f}s; "
+                     f"mean return so far {so_far:.4g}")
 
 
 def run_grid(models, batched: tuple[bool, bool], progress: CellProgress | None, *args):

@@ -365,8 +365,9 @@ def evaluate(key: jax.Array, models: Models, policy: MPCParams, physics, *, epis
     """The paper's evaluation: ``episodes`` rollouts of ``length`` steps in the real env.
 
     With ``progress=True`` the episodes run in about ten pieces (a scan over pieces: the same
-    steps, the same returns), each reporting ``("evaluation", steps_done, length, key)`` to the
-    listeners of :func:`listening`.
+    steps, the same returns), each reporting ``("evaluation", steps_done, length, key,
+    mean_return_so_far)`` to the listeners of :func:`listening` (the episodes' mean of the reward
+    summed over their first ``steps_done`` steps).
 
     Returns:
       ``(episodes,)`` undiscounted returns.
@@ -377,12 +378,17 @@ def evaluate(key: jax.Array, models: Models, policy: MPCParams, physics, *, epis
     start, advance = make_episode_chunks(models)
     piece = eval_piece(length)
 
-    def body(states, done):
+    def body(carry, done):
+        states, so_far = carry
         states, (_, _, rewards) = advance(policy, states, physics, piece)
-        jax.debug.callback(functools.partial(_emit, "evaluation"), done + piece, length, key)
-        return states, rewards
+        so_far = so_far + rewards.sum(axis=1)
+        # The mean return so far is the event's payload, and it ties the callback to the piece: an
+        # event built from the step count alone could (and did) fire when the piece began.
+        jax.debug.callback(functools.partial(_emit, "evaluation"), done + piece, length, key, so_far.mean())
+        return (states, so_far), rewards
 
-    _, rewards = jax.lax.scan(body, start(key, physics, episodes), jnp.arange(0, length, piece))
+    init = (start(key, physics, episodes), jnp.zeros((episodes,), jnp.float32))
+    _, rewards = jax.lax.scan(body, init, jnp.arange(0, length, piece))
     return jnp.moveaxis(rewards, 0, 1).reshape(episodes, length).sum(axis=1)  # (pieces, E, piece) -> (E,)
 
 
@@ -419,8 +425,8 @@ def _emit(event: str, *values) -> None:
 def listening(fn: Callable[..., None] | None) -> Iterator[None]:
     """Within the block, ``fn(event, *values)`` receives the progress events of programs built with
     ``progress=True``: ``("iteration", iteration, metrics, key)`` after each training iteration and
-    ``("evaluation", steps_done, length, key)`` after each evaluation piece (``key``: the run's
-    training or evaluation key), as arrays.
+    ``("evaluation", steps_done, length, key, mean_return_so_far)`` after each evaluation piece
+    (``key``: the run's training or evaluation key), as arrays.
 
     Under ``jax.vmap`` over keys each event arrives once per batch element (JAX unrolls the
     callback over the mapped axis), in no fixed order across elements. The events come from host callbacks inside the

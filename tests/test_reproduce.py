@@ -118,12 +118,12 @@ def test_cell_progress_waits_for_every_seed_and_averages():
     key = np.zeros(2, np.uint32)
     prog("iteration", np.int32(1), {"rollout_return": np.float32(10.0), "cost_alpha": np.float32(0.5)}, key)
     assert lines == []  # one seed of two: nothing yet
-    prog("evaluation", np.int32(100), np.int32(1000), key)
+    prog("evaluation", np.int32(100), np.int32(1000), key, np.float32(40.0))
     prog("iteration", np.int32(1), {"rollout_return": np.float32(30.0), "cost_alpha": np.float32(0.5)}, key)
     assert len(lines) == 1 and "iteration 1/10" in lines[0] and "rollout_return 20 " in lines[0]
     assert "cost_alpha 0.5" in lines[0] and "disc_accuracy" not in lines[0]
-    prog("evaluation", np.int32(100), np.int32(1000), key)
-    assert "evaluation 100/1000 steps" in lines[1]
+    prog("evaluation", np.int32(100), np.int32(1000), key, np.float32(60.0))
+    assert "evaluation 100/1000 steps" in lines[1] and "mean return so far 50" in lines[1]
     bc = reproduce.CellProgress("P3 bc", seeds=1, iterations=10, log=lines.append)
     bc("iteration", np.int32(1), {}, key)  # BC reports no metrics: no empty "seed means:"
     assert "P3 bc: iteration 1/10 done at" in lines[-1] and "seed means" not in lines[-1]

@@ -221,3 +221,27 @@ def test_listening_delivers_events_in_its_block_only_and_none_listens_to_nothing
     with train_lib.listening(None):
         train_lib._emit("evaluation", 3, 10, None)
     assert got == [("evaluation", 1, 10, None)] and train_lib._LISTENERS == []
+
+
+def test_evaluation_events_carry_the_return_so_far_and_change_no_return(setup):
+    """Each evaluation piece reports the episodes' mean return so far (which also ties the host
+    callback to the piece's result: an event of the step count alone came one piece early), and
+    the returns in pieces are the one-call returns. BC's policy: the cheapest program to compile."""
+    from ganmpc_jax import train as train_lib
+
+    cfg, hp, _, data, physics = setup
+    cfg2, _ = config_lib.resolve("pendulum", "bc", "smoke", dict(TINY, n_mpc=1))
+    m2 = make_models(cfg2)
+    state, _ = jax.jit(lambda k: train(k, m2, hp, physics, data))(jax.random.PRNGKey(0))
+    policy = train_lib.policy_of(state, hp)
+    run = lambda progress: jax.jit(lambda k: train_lib.evaluate(  # noqa: E731
+        k, m2, policy, physics, episodes=2, length=10, progress=progress))(jax.random.PRNGKey(3))
+    got = []
+    with train_lib.listening(lambda *a: got.append(a)):
+        pieces = np.asarray(jax.block_until_ready(run(True)))
+    whole = np.asarray(run(False))
+    np.testing.assert_allclose(pieces, whole, rtol=1e-5, atol=1e-5)
+    assert [int(e[1]) for e in got] == list(range(1, 11)) and all(e[0] == "evaluation" for e in got)
+    so_far = [float(e[4]) for e in got]
+    assert np.all(np.diff(so_far) >= 0)  # pendulum's reward is never negative
+    assert so_far[-1] == pytest.approx(float(whole.mean()), rel=1e-5, abs=1e-5)
