@@ -229,7 +229,7 @@ def test_evaluation_events_carry_the_return_so_far_and_change_no_return(setup):
     the returns in pieces are the one-call returns. BC's policy: the cheapest program to compile."""
     from ganmpc_jax import train as train_lib
 
-    cfg, hp, _, data, physics = setup
+    _, hp, _, data, physics = setup
     cfg2, _ = config_lib.resolve("pendulum", "bc", "smoke", dict(TINY, n_mpc=1))
     m2 = make_models(cfg2)
     state, _ = jax.jit(lambda k: train(k, m2, hp, physics, data))(jax.random.PRNGKey(0))
