@@ -133,16 +133,30 @@ def test_a_changed_learning_rate_between_steps_takes_effect(setup, run):
     assert big_cost > 1e-4 and big_dyn > 1e-4, (big_cost, big_dyn)
 
 
+@pytest.fixture(scope="module")
+def baseline(setup):
+    """``baseline(algo)``: ``(models, state, metrics)`` of a one-iteration run of a baseline, trained
+    once per algorithm for this module's tests (so BC's program is compiled once, not per test)."""
+    _, hp, _, data, physics = setup
+    runs = {}
+
+    def get(algo):
+        if algo not in runs:
+            cfg2, _ = config_lib.resolve("pendulum", algo, "smoke", dict(TINY, n_mpc=1))
+            m2 = make_models(cfg2)
+            runs[algo] = (m2, *jax.jit(lambda k: train(k, m2, hp, physics, data))(jax.random.PRNGKey(0)))
+        return runs[algo]
+
+    return get
+
+
 SLOW = pytest.mark.skipif(not __import__("os").environ.get("GANMPC_SLOW_TESTS"),
                           reason="another full compile (~1-2 min); set GANMPC_SLOW_TESTS=1")
 
 
 @pytest.mark.parametrize("algo", [pytest.param("l2-mpc-sa", marks=SLOW), pytest.param("l2-mpc-s", marks=SLOW), "bc"])
-def test_baselines_train(setup, algo):
-    cfg, hp, models, data, physics = setup
-    cfg2, _ = config_lib.resolve("pendulum", algo, "smoke", dict(TINY, n_mpc=1))
-    m2 = make_models(cfg2)
-    state, metrics = jax.jit(lambda k: train(k, m2, hp, physics, data))(jax.random.PRNGKey(0))
+def test_baselines_train(baseline, algo):
+    _, _, metrics = baseline(algo)
     if algo == "bc":
         assert metrics == {}
     else:
@@ -223,16 +237,14 @@ def test_listening_delivers_events_in_its_block_only_and_none_listens_to_nothing
     assert got == [("evaluation", 1, 10, None)] and train_lib._LISTENERS == []
 
 
-def test_evaluation_events_carry_the_return_so_far_and_change_no_return(setup):
+def test_evaluation_events_carry_the_return_so_far_and_change_no_return(setup, baseline):
     """Each evaluation piece reports the episodes' mean return so far (which also ties the host
     callback to the piece's result: an event of the step count alone came one piece early), and
     the returns in pieces are the one-call returns. BC's policy: the cheapest program to compile."""
     from ganmpc_jax import train as train_lib
 
-    _, hp, _, data, physics = setup
-    cfg2, _ = config_lib.resolve("pendulum", "bc", "smoke", dict(TINY, n_mpc=1))
-    m2 = make_models(cfg2)
-    state, _ = jax.jit(lambda k: train(k, m2, hp, physics, data))(jax.random.PRNGKey(0))
+    _, hp, _, _, physics = setup
+    m2, state, _ = baseline("bc")
     policy = train_lib.policy_of(state, hp)
     run = lambda progress: jax.jit(lambda k: train_lib.evaluate(  # noqa: E731
         k, m2, policy, physics, episodes=2, length=10, progress=progress))(jax.random.PRNGKey(3))
