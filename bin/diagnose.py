@@ -26,6 +26,16 @@ windows of the imitator's own episodes in the real env (the replay set), and rep
 on held-out windows. Chance (0.5) on (a) means no discriminator can give the generator a gradient.
 
     python bin/diagnose.py --disc-probe runs/p3
+
+``--learned-effect RUN_DIR`` asks whether a trained run's learned terminal term changes what the MPC
+does: it plans from ``--probe-states`` states (half the demonstrator's, half the imitator's own, from
+the run's replay set) with the trained cost and again with the learned term removed (the terminal
+MLP's output layer zeroed, so ``alpha * learned = 0``; every other term and weight unchanged), and
+reports how far the first actions and the plans move and what share of the optimal plan cost the
+learned term makes. A first-action change of ~0 means the GAN (or L2) cost training has not changed
+a decision.
+
+    python bin/diagnose.py --learned-effect runs/p4
 """
 
 from __future__ import annotations
@@ -145,6 +155,40 @@ def disc_probe(run_dir, lr, steps, seed=0, r1=0.0):
     print(json.dumps(out), flush=True)
 
 
+def learned_effect(run_dir, num_states, seed=0, step=None):
+    from ganmpc_jax.agent import make_planner
+    from ganmpc_jax.models import without_learned_term
+    from ganmpc_jax.runs import load_state
+    from ganmpc_jax.train import _demo_windows
+
+    _, models, hparams, _, data, step, state = load_state(run_dir, step)
+    if models.config.algo == "bc":
+        raise SystemExit(f"{run_dir}: a bc run plans nothing; --learned-effect needs an MPC run")
+    policy = policy_of(state, hparams)
+    k_win, k_buf, k_t = jax.random.split(jax.random.PRNGKey(seed), 3)
+    half = num_states // 2
+    demo_starts = _demo_windows(k_win, data, half, 1)[0][:, 0]
+    count = int(state.buffer_count)  # 0 at checkpoint 0: no imitator states yet
+    rows = jax.random.randint(k_buf, (num_states - half,), 0, max(count, 1))
+    times = jax.random.randint(k_t, (num_states - half,), 0, state.buffer_obs.shape[1])
+    sets = [("demonstrator_states", demo_starts)] + ([("imitator_states", state.buffer_obs[rows, times])] if count else [])
+    plan = jax.jit(jax.vmap(make_planner(models), in_axes=(None, 0)))
+    ablated = policy._replace(cost=without_learned_term(policy.cost))
+    std = policy.obs_stats.std
+    out = {"run": str(run_dir), "checkpoint": step, "algo": models.config.algo,
+           "alpha": float(jax.nn.sigmoid(policy.cost.alpha_logit))}
+    for name, starts in sets:
+        a, b = plan(policy, starts), plan(ablated, starts)
+        du = np.abs(np.asarray(a.us[:, 0] - b.us[:, 0])).max(axis=-1)
+        dx = np.sqrt(np.mean(np.asarray((a.xs - b.xs) / std) ** 2, axis=(1, 2)))
+        share = np.asarray((a.cost - b.cost) / np.maximum(np.abs(a.cost), 1e-12))
+        out[name] = dict(states=int(starts.shape[0]), first_action_change_mean=float(du.mean()),
+                         first_action_change_max=float(du.max()), share_changed_over_0_05=float((du > 0.05).mean()),
+                         plan_rms_change_normalised=float(dx.mean()),
+                         learned_share_of_plan_cost=float(np.median(share)))
+    print(json.dumps(out), flush=True)
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     p.add_argument("--task", default="pendulum")
@@ -157,8 +201,14 @@ def main():
     p.add_argument("--disc-probe", metavar="RUN_DIR", help="probe a trained run's GAN data instead")
     p.add_argument("--probe-lr", type=float, default=1e-3)
     p.add_argument("--probe-steps", type=int, default=500)
+    p.add_argument("--learned-effect", metavar="RUN_DIR",
+                   help="measure how much a trained run's learned terminal term changes its MPC's plans")
+    p.add_argument("--probe-states", type=int, default=256, help="states planned from by --learned-effect")
+    p.add_argument("--step", type=int, default=None, help="checkpoint of --learned-effect (default: the newest)")
     p.add_argument("--probe-r1", type=float, default=0.0, help="R1 weight of the probe's discriminator (training: 1)")
     args = p.parse_args()
+    if args.learned_effect:
+        return learned_effect(args.learned_effect, args.probe_states, step=args.step)
     if args.disc_probe:
         return disc_probe(args.disc_probe, args.probe_lr, args.probe_steps, r1=args.probe_r1)
 

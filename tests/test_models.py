@@ -19,6 +19,7 @@ from ganmpc_jax.models import (
     PolicyConfig,
     bind_cost_params,
     make_cost,
+    without_learned_term,
     make_discriminator,
     make_dynamics,
     make_next_state,
@@ -247,6 +248,21 @@ def test_cost_terms_hand_worked():
     np.testing.assert_allclose(model.cost(x, u, 1, params), 0.75 + 0.5, rtol=1e-6)
     # terminal: gamma * ((1 - a) d + a learned) = 2 * (1.5 + 2.5)
     np.testing.assert_allclose(model.cost(x, jnp.zeros(M), T, params), 8.0, rtol=1e-6)
+
+
+def test_without_learned_term_removes_only_the_learned_term():
+    model, params = _cost_setup()
+    learned = params.learned._replace(net=_zero_output_layer(params.learned.net, bias=[1.0, -2.0, 0.0]))
+    params = params._replace(learned=learned)
+    ablated = params._replace(learned=without_learned_term(params.learned))
+    x, u = jnp.array([0.0, 3.0, -0.5]), jnp.array([1.0, -2.0])
+    full, cut = model.terms(x, u, T, params), model.terms(x, u, T, ablated)
+    assert float(full.learned) == pytest.approx(5.0) and float(cut.learned) == 0.0
+    for name in ("distance", "action", "alpha"):
+        assert float(getattr(cut, name)) == pytest.approx(float(getattr(full, name)))
+    # terminal without the learned term: gamma * (1 - a) * d = 2 * 0.5 * 3; stages unchanged
+    np.testing.assert_allclose(cut.total, 3.0, rtol=1e-6)
+    np.testing.assert_allclose(model.cost(x, u, 1, ablated), model.cost(x, u, 1, params), rtol=1e-6)
 
 
 def test_cost_per_step_target_is_indexed_by_t():

@@ -8,6 +8,7 @@ variable dicts and normaliser statistics), so nothing stateful crosses ``jit``.
   make_policy         the behaviour-cloning policy ``pi^BC`` (iLQR's initial guess)
   make_next_state     the demonstrator's next-state predictor ``N_Psi`` (the target)
   make_cost           the MPC cost: engineered distance + learned terminal cost
+                      (``without_learned_term``: the same cost with the learned term removed)
   make_discriminator  the LSTM discriminator over state trajectories
   make_value          the demonstrator-occupancy value (an optional engineered terminal cost; ours)
 """
@@ -20,6 +21,7 @@ from ganmpc_jax.models.cost import (
     LearnedCostParams,
     bind_cost_params,
     make_cost,
+    without_learned_term,
 )
 from ganmpc_jax.models.discriminator import (
     DiscriminatorConfig,
@@ -67,4 +69,5 @@ __all__ = [
     "make_next_state",
     "make_policy",
     "make_value",
+    "without_learned_term",
 ]

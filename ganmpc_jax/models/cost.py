@@ -80,6 +80,7 @@ __all__ = [
     "LearnedCostParams",
     "bind_cost_params",
     "make_cost",
+    "without_learned_term",
 ]
 
 DEFAULT_ACTION_WEIGHT = 0.01
@@ -258,6 +259,18 @@ def bind_cost_params(
         action_ref=action_ref,
         flow=flow,
     )
+
+
+def without_learned_term(learned: LearnedCostParams) -> LearnedCostParams:
+    """``learned`` with the terminal MLP's output layer zeroed, so ``learned = 0`` everywhere.
+
+    ``alpha`` and every engineered term are left as they are: the cost of the same MPC without
+    what the generator has learned (an ablation, e.g. ``bin/diagnose.py --learned-effect``).
+    """
+    def zero_out(path, x):
+        return jnp.zeros_like(x) if any(getattr(k, "key", None) == "out" for k in path) else x
+
+    return learned._replace(net=jax.tree_util.tree_map_with_path(zero_out, learned.net))
 
 
 def make_cost(config: CostConfig, flow_fn: Callable[[jax.Array, jax.Array, Any], tuple[jax.Array, jax.Array]]
