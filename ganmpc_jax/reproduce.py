@@ -356,13 +356,26 @@ def _recorded_config(rec: dict) -> dict | None:
     return {**_CONFIG_DEFAULTS, **rec["config"]}
 
 
+# Hyperparameters that only the MPC algorithms' training and planning read (the GAN and cost
+# updates, the MPC cost's weights): a BC cell computes the same whatever they are.
+_NOT_READ_BY_BC = ("lr", "r1", "polyak", "gamma", "action_weight")
+
+
+def _hparams_it_reads(hparams: dict | None, algo: str) -> dict | None:
+    if hparams is None or algo != "bc":
+        return hparams
+    return {k: v for k, v in hparams.items() if k not in _NOT_READ_BY_BC}
+
+
 def _same_settings(rec: dict, cell: Cell, seeds: int, preset: str, overrides: dict,
                    settings: tuple[dict, dict]) -> bool:
     """The same cell run with the same resolved settings: a record made before a default or a
-    task's ``ours`` settings changed does not count, so resuming reruns it."""
+    task's ``ours`` settings changed does not count, so resuming reruns it (a BC cell does not
+    compare the hyperparameters it never reads)."""
     return (_same_cell(rec, cell, seeds, preset, overrides)
             and _as_json(_what_it_computes(_recorded_config(rec))) == _as_json(_what_it_computes(settings[0]))
-            and _as_json(rec.get("hparams")) == _as_json(settings[1]))
+            and _as_json(_hparams_it_reads(rec.get("hparams"), cell.algo))
+            == _as_json(_hparams_it_reads(settings[1], cell.algo)))
 
 
 def reproduce(task: str, *, algos, seeds: int, out: pathlib.Path, preset: str = "paper",

@@ -106,6 +106,13 @@ def test_a_tiny_table_records_resumes_and_renders(tmp_path):
     # ... but a recorded value other than today's is.
     other = [dict(recs[0], config=dict(recs[0]["config"], gen_start="replay")), recs[1]]
     assert reproduce.write_markdown("cartpole", other, tmp_path / "other.md").count("(old settings)") == 2
+    # A BC cell does not read the GAN's and the MPC cost's hyperparameters: a record made with another
+    # polyak is current (BC computes the same), one made with another lr_bc is not.
+    polyak = [dict(recs[0], hparams=dict(recs[0]["hparams"], polyak=0.5)), recs[1]]
+    assert "(old settings)" not in reproduce.write_markdown("cartpole", polyak, tmp_path / "polyak.md")
+    assert not reproduce._is_stale(polyak[0], "cartpole")
+    hp = recs[0]["hparams"]
+    assert reproduce._hparams_it_reads(hp, "gan-mpc") == hp and "polyak" not in reproduce._hparams_it_reads(hp, "bc")
     mixed = [dict(recs[0], device="NVIDIA H200"), recs[1]]
     assert "[NVIDIA H200]" in reproduce.write_markdown("cartpole", mixed, tmp_path / "mixed.md")
     reproduce.write_chart("cartpole", recs, tmp_path / "cartpole.png")
