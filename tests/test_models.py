@@ -19,11 +19,11 @@ from ganmpc_jax.models import (
     PolicyConfig,
     bind_cost_params,
     make_cost,
-    without_learned_term,
     make_discriminator,
     make_dynamics,
     make_next_state,
     make_policy,
+    without_learned_term,
 )
 from ganmpc_jax.normalize import (
     NormStats,

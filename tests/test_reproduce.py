@@ -107,7 +107,7 @@ def test_a_tiny_table_records_resumes_and_renders(tmp_path):
     other = [dict(recs[0], config=dict(recs[0]["config"], gen_start="replay")), recs[1]]
     assert reproduce.write_markdown("cartpole", other, tmp_path / "other.md").count("(old settings)") == 2
     # A BC cell does not read the GAN's and the MPC cost's hyperparameters: a record made with another
-    # polyak is current (BC computes the same), one made with another lr_bc is not.
+    # polyak is current (BC computes the same); another lr_bc is still stale (above).
     polyak = [dict(recs[0], hparams=dict(recs[0]["hparams"], polyak=0.5)), recs[1]]
     assert "(old settings)" not in reproduce.write_markdown("cartpole", polyak, tmp_path / "polyak.md")
     assert not reproduce._is_stale(polyak[0], "cartpole")
