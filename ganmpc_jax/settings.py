@@ -235,8 +235,7 @@ class HParamsSpec:
         the paper's 1e-5 two pre-training epochs leave the dynamics model untrained).
       clip: global gradient-norm clipping of every Adam (ours: 1.0).
       r1: R1 penalty weight on real samples (ours: 1.0).
-      polyak: share of the previous generator parameters kept after each update (the authors' 0.9;
-        pendulum's configs file: 0, which gives its learned term room to act: BENCHMARKS.md).
+      polyak: share of the previous generator parameters kept after each update (the authors' 0.9).
       gamma: terminal cost weight (paper: 1).
       action_weight: weight of the engineered action penalty (ours: 0.3 against the BC guess; 0.01,
         an effort penalty, with the ``flow`` cost of pendulum's ``configs`` file; see

@@ -95,7 +95,7 @@ def test_vmap_of_train_over_seeds_equals_separate_runs(setup, run):
             np.testing.assert_allclose(bmetrics[k][i], m[k], rtol=2e-4, atol=2e-5, err_msg=k)
         # The learned cost's output layer starts near zero (cost_init_scale), so some of its
         # gradients are near Adam's eps and float32 reordering under vmap moves their steps by a
-        # fraction of one step (at most lr x (1 - polyak) = 1e-3 here): compare to 2e-5.
+        # fraction of one step (lr 1e-3 x (1 - polyak) = 1e-4 here): compare to 2e-5.
         for a, b in zip(jax.tree.leaves(s.cost), jax.tree.leaves(jax.tree.map(lambda x: x[i], bstate.cost))):
             np.testing.assert_allclose(b, a, rtol=2e-4, atol=2e-5)
     assert not np.allclose(metrics0["rollout_return"], metrics1["rollout_return"]) or \
