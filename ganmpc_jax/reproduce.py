@@ -437,11 +437,18 @@ def _devices_line(records: list[dict]) -> str:
     return "Devices (per cell, in brackets): " + "; ".join(f"{d} with jax {v}" for d, v in seen)
 
 
+def _columns(task: str, records: list[dict]) -> list[str]:
+    """The algorithms a table shows: every one the paper's table has a number for and every one
+    recorded (a cell of neither kind reads ``not run``), in ``ALGOS`` order."""
+    papers = {a for row in table_rows(task) for a, v in row["paper"].items() if v}
+    return [a for a in ALGOS if a in papers or any(r["algo"] == a for r in records)]
+
+
 def write_markdown(task: str, records: list[dict], path: pathlib.Path) -> str:
     """``<table>.md``: per imitator and algorithm, ours (mean +- std over seeds) | paper's; a ``*``
     marks a cell where ours is below the paper's mean, ``(old settings)`` one recorded with settings
-    other than today's for that cell."""
-    algos = [a for a in ALGOS if any(r["algo"] == a for r in records)]
+    other than today's for that cell. Every column of the paper's table is shown, run or not."""
+    algos = _columns(task, records)
     rows, stale = [], False
     devices = sorted({r.get("device", "?") for r in records})
     tag = (lambda r: f" [{r.get('device', '?')}]") if len(devices) > 1 else (lambda r: "")
@@ -478,14 +485,14 @@ def write_markdown(task: str, records: list[dict], path: pathlib.Path) -> str:
 
 
 def write_chart(task: str, records: list[dict], path: pathlib.Path) -> None:
-    """``<table>.png``: bars per imitator and algorithm, ours (solid, whiskers = std over seeds)
-    next to the paper's (hatched)."""
+    """``<table>.png``: bars per imitator and algorithm, ours (solid, whiskers = std over seeds; none
+    where not run) next to the paper's (hatched)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    algos = [a for a in ALGOS if any(r["algo"] == a for r in records)]
+    algos = _columns(task, records)
     labels = [label(task, row["physics"]) for row in table_rows(task)]
     fig, ax = plt.subplots(figsize=(max(6, 1.6 * len(labels) * max(1, len(algos)) / 2), 4))
     width = 0.8 / max(1, 2 * len(algos))

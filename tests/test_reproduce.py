@@ -96,6 +96,8 @@ def test_a_tiny_table_records_resumes_and_renders(tmp_path):
     assert json.loads(reproduce.seed_eval_path(seed_dirs[0], cfg, 0).read_text())["seed"] == 1_000_000  # rewritten
     md = reproduce.write_markdown("cartpole", recs, tmp_path / "cartpole.md")
     assert "| P3 C2.5 D1.5 |" in md and "0.522" in md and "not run" in md  # paper BC there: 0.522
+    # Every column of the paper's table shows, with the paper's number, though only BC was run.
+    assert "| imitator | bc | l2-mpc-sa | l2-mpc-s | gan-mpc |" in md and "not run \\| 0.661" in md
     assert "(old settings)" not in md and "[" not in md.split("|---|")[1]
     assert "Settings changed from the task's defaults" in md and "ilqr_iterations=2" in md  # TINY's overrides
     old = reproduce.write_markdown("cartpole", stale, tmp_path / "old.md")
