@@ -171,6 +171,9 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--set", metavar="KEY=VALUE,...", help="change settings for every cell (static settings or "
                    "hyperparameters, e.g. action_ref=guess,action_weight=0.03), for an ablation table; the records "
                    "keep them as 'overrides' and the markdown lists them")
+    r.add_argument("--merge", metavar="DIR[,DIR...]", help="run nothing: gather the cells recorded in "
+                   "DIR/<table>.json (cells run side by side, one --out per core or machine) into --out's table, "
+                   "each replacing the record of the same cell, and rewrite its .md and .png")
     r.add_argument("--quiet", action="store_true", help="a few lines per cell (start, saved, result) instead of "
                    "one per training iteration and evaluation tenth as well (the progress lines come from host callbacks, so without --quiet JAX "
                    "does not write the cells' programs to the persistent compilation cache)")
@@ -533,6 +536,8 @@ def cmd_reproduce(args) -> int:
         if variants and any(v not in known for v in variants):
             raise CliError(f"--variants: unknown {[v for v in variants if v not in known]}; the {table} table has {known}")
     _writable_dir(args.out)
+    if args.merge:
+        return _merge_tables(tables, args)
     overrides = _parse_set(args.set, hparams=True)
     if args.eval_episodes:
         overrides["eval_episodes"] = args.eval_episodes
@@ -551,13 +556,47 @@ def cmd_reproduce(args) -> int:
         records = reproduce.reproduce(table, algos=table_algos, seeds=args.seeds, out=args.out, preset=args.preset,
                                       overrides=overrides, variants=variants, resume=not args.no_resume, log=log,
                                       quiet=args.quiet)
-        text = reproduce.write_markdown(table, records, args.out / f"{table}.md")
-        try:
-            reproduce.write_chart(table, records, args.out / f"{table}.png")
-        except ImportError as e:  # matplotlib is a dependency, but a --no-deps install may lack it
-            print(f"chart skipped ({e}); the .json and .md are written", file=sys.stderr)
-        print(text)
+        _render_table(table, records, args.out)
         print(f"wrote {args.out / (table + '.json')}, .md and .png in {time.time() - t0:.0f}s", file=sys.stderr)
+    return 0
+
+
+def _render_table(table: str, records: list[dict], out: pathlib.Path) -> None:
+    """``<out>/<table>.md`` and ``.png`` from the records; the markdown printed."""
+    from ganmpc_jax import reproduce
+
+    text = reproduce.write_markdown(table, records, out / f"{table}.md")
+    try:
+        reproduce.write_chart(table, records, out / f"{table}.png")
+    except ImportError as e:  # matplotlib is a dependency, but a --no-deps install may lack it
+        print(f"chart skipped ({e}); the .json and .md are written", file=sys.stderr)
+    print(text)
+
+
+def _merge_tables(tables: list[str], args) -> int:
+    """``reproduce --merge``: each table's records from the given folders into ``--out``'s; a table
+    that none of the folders holds is skipped, a folder that holds none of them is an error."""
+    from ganmpc_jax import reproduce
+
+    given = [f for f, on in (("--set", args.set), ("--eval-episodes", args.eval_episodes),
+                             ("--variants", args.variants), ("--no-resume", args.no_resume)) if on]
+    if given:
+        raise CliError(f"--merge runs nothing, so {', '.join(given)} would be ignored; leave it out")
+    dirs = [pathlib.Path(d.strip()) for d in args.merge.split(",") if d.strip()]
+    missing = [str(d) for d in dirs if not d.is_dir()]
+    if not dirs or missing:
+        raise CliError(f"--merge: {'no such folder ' + str(missing) if missing else 'no folder given'}; "
+                       "give the --out folders of the runs to gather, comma separated")
+    empty = [str(d) for d in dirs if not any((d / f"{t}.json").is_file() for t in tables)]
+    if empty:
+        raise CliError(f"--merge: {empty} hold no {' or '.join(t + '.json' for t in tables)}")
+    for table in tables:
+        sources = [d for d in dirs if (d / f"{table}.json").is_file()]
+        if not sources:
+            continue
+        records = reproduce.merge(table, args.out, sources, log=lambda s: print(s, file=sys.stderr))
+        _render_table(table, records, args.out)
+        print(f"merged {len(sources)} folder(s) into {args.out / (table + '.json')}, .md and .png", file=sys.stderr)
     return 0
 
 
@@ -718,7 +757,7 @@ def cmd_demos(args) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from ganmpc_jax.errors import CheckpointError, DemoError, RunError
+    from ganmpc_jax.errors import CheckpointError, DemoError, RunError, TableError
 
     try:
         args = _parser().parse_args(argv)
@@ -729,7 +768,7 @@ def main(argv: list[str] | None = None) -> int:
     except CliError as e:
         print(f"ganmpc-jax: error: {e}", file=sys.stderr)
         return 2
-    except (DemoError, CheckpointError, RunError, FileNotFoundError) as e:
+    except (DemoError, CheckpointError, RunError, TableError, FileNotFoundError) as e:
         print(f"ganmpc-jax: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

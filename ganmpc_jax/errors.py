@@ -1,7 +1,7 @@
 """The library's user-error types, in a module that imports nothing heavy (the CLI catches them
 without importing JAX, MuJoCo or orbax)."""
 
-__all__ = ["CheckpointError", "DemoError", "RunError"]
+__all__ = ["CheckpointError", "DemoError", "RunError", "TableError"]
 
 
 class DemoError(ValueError):
@@ -14,3 +14,8 @@ class CheckpointError(ValueError):
 
 class RunError(ValueError):
     """A run folder is missing, incomplete or inconsistent."""
+
+
+class TableError(ValueError):
+    """A table file (``<out>/<table>.json``) is corrupt, not a list of records, or holds another
+    table's records; the message names the file."""

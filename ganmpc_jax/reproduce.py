@@ -26,7 +26,8 @@ With a ``log`` function, a cell reports from inside its compiled call: one line 
 iteration (all seeds' means of a few metrics) and per tenth of the evaluation.
 
 ``write_markdown`` and ``write_chart`` turn the records into ``<table>.md`` (ours beside the
-paper's, marked where ours is below) and ``<table>.png``.
+paper's, marked where ours is below) and ``<table>.png``. ``merge`` gathers cells run side by side
+(one ``--out`` per core or machine) into one table file.
 """
 
 from __future__ import annotations
@@ -44,12 +45,14 @@ import numpy as np
 
 from ganmpc_jax import config as config_lib, demos as demos_lib, envs, evaluate as evaluate_lib
 from ganmpc_jax.agent import make_models
+from ganmpc_jax.errors import TableError
 from ganmpc_jax.evaluate import eval_seed, relative_reward
 from ganmpc_jax.runs import IN_MEMORY, eval_path, load_trained, save_eval, save_trained
 from ganmpc_jax.versions import versions as _versions
 from ganmpc_jax.train import compiled_eval_grid, compiled_grid, compiled_train_grid, demo_data, listening
 
-__all__ = ["ALGOS", "Cell", "cells", "label", "run_cell", "reproduce", "write_markdown", "write_chart"]
+__all__ = ["ALGOS", "Cell", "cells", "label", "run_cell", "reproduce", "merge", "read_records", "write_markdown",
+           "write_chart"]
 
 ALGOS = ("bc", "l2-mpc-sa", "l2-mpc-s", "gan-mpc", "gan-mpc-partial")
 
@@ -392,7 +395,7 @@ def reproduce(task: str, *, algos, seeds: int, out: pathlib.Path, preset: str = 
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"{task}.json"
-    records: list[dict] = json.loads(path.read_text()) if path.is_file() else []
+    records = read_records(task, path)
     todo = cells(task, algos, variants)
     demos_ref = None if demos is None else IN_MEMORY  # what the trained seeds' config.json records
     demos = demos if demos is not None else demos_lib.load(task)
@@ -408,12 +411,75 @@ def reproduce(task: str, *, algos, seeds: int, out: pathlib.Path, preset: str = 
         rec = run_cell(cell, seeds=seeds, preset=preset, overrides=overrides, demos=demos,
                        log=log, progress=not quiet, runs_dir=out / "runs" / task, demos_ref=demos_ref)
         records = [r for r in records if not _same_cell(r, cell, seeds, preset, over)] + [rec]
-        tmp = path.with_name(path.name + ".tmp")
-        tmp.write_text(json.dumps(records, indent=1))
-        tmp.replace(path)
+        _write_records(path, records)
         paper = f" (paper {rec['paper'][0]:.3f})" if rec["paper"] else ""
         log(f"[{i + 1}/{len(todo)}] {cell.label} {cell.algo}: {rec['mean']:.3f} +- {rec['std']:.3f}{paper} "
             f"in {rec['wall_s']:.0f}s")
+    return records
+
+
+_RECORD_KEYS = ("algo", "variant", "label", "mean", "std", "seeds")
+
+
+def read_records(task: str, path: pathlib.Path) -> list[dict]:
+    """The records of ``task``'s table file ``path`` (``[]`` when there is none); a
+    :class:`TableError` naming the file when it is corrupt, not a list of records, or holds a
+    record of a row that is not in ``task``'s table."""
+    path = pathlib.Path(path)
+    if not path.is_file():
+        return []
+    try:
+        records = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise TableError(f"{path}: not a readable table file ({e}); move it aside or use another --out") from None
+    if not isinstance(records, list) or not all(isinstance(r, dict) and all(k in r for k in _RECORD_KEYS)
+                                                for r in records):
+        raise TableError(f"{path}: not a list of table records (each with {', '.join(_RECORD_KEYS)})")
+    rows = {label(task, row["physics"]) for row in table_rows(task)}
+    foreign = sorted({r["label"] for r in records} - rows)
+    if foreign:
+        raise TableError(f"{path}: records of rows {foreign}, which the {task} table does not have "
+                         f"(its rows: {sorted(rows)})")
+    return records
+
+
+def _write_records(path: pathlib.Path, records: list[dict]) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(records, indent=1))
+    tmp.replace(path)  # a reader never sees half a file
+
+
+def _record_key(rec: dict) -> tuple:
+    """What makes two records the same cell (as ``_same_cell`` compares a record with a cell)."""
+    return (rec["algo"], json.dumps(rec["variant"], sort_keys=True), rec.get("preset"), len(rec["seeds"]),
+            json.dumps(rec.get("overrides") or {}, sort_keys=True))
+
+
+def merge(task: str, out: pathlib.Path, sources, log: Callable[[str], None] = lambda s: None) -> list[dict]:
+    """Gathers the cells recorded in ``<source>/<task>.json`` for each folder of ``sources`` (cells
+    run side by side, one ``--out`` each) into ``<out>/<task>.json``: each replaces the record of the
+    same cell (algorithm, variant, preset, seed count, overrides) where it stood, or is appended.
+    Every file is read and checked before ``<out>/<task>.json`` is written (so a bad source changes
+    nothing), and the run folders stay where they are. Returns all records."""
+    out = pathlib.Path(out)
+    path = out / f"{task}.json"
+    records = read_records(task, path)
+    incoming = []
+    for src in sources:
+        src_path = pathlib.Path(src) / f"{task}.json"
+        if not src_path.is_file():
+            raise TableError(f"{src_path}: no such table file to merge")
+        incoming += [(src_path, r) for r in read_records(task, src_path)]
+    for src_path, new in incoming:
+        at = next((i for i, r in enumerate(records) if _record_key(r) == _record_key(new)), None)
+        if at is None:
+            records.append(new)
+        else:
+            records[at] = new
+        log(f"{new['label']} {new['algo']}: {new['mean']:.3f} +- {new['std']:.3f} from {src_path}"
+            + (" (replaced)" if at is not None else " (added)"))
+    out.mkdir(parents=True, exist_ok=True)
+    _write_records(path, records)
     return records
 
 

@@ -2,6 +2,7 @@
 relative reward and seed separation."""
 
 import json
+import pathlib
 
 import numpy as np
 import pytest
@@ -184,3 +185,40 @@ def test_how_episodes_share_the_device_changes_neither_a_cells_folder_nor_its_re
     assert reproduce._same_settings(rec, cell, 3, "paper", over, settings["map"])
     cfg, _ = reproduce._resolve(cell, "paper", {"episode_batching": "map", "terminal_value": 0.0})
     assert not reproduce._same_settings(rec, cell, 3, "paper", over, (cfg.to_dict(), settings["map"][1]))
+
+
+def test_merge_gathers_cells_run_apart_and_refuses_bad_files(tmp_path, capsys):
+    """``reproduce --merge``: cells recorded in separate --out folders join one table, a newer record
+    of a cell replacing the older in place; a corrupt or foreign file is refused before anything is
+    written. The records are the committed pendulum table's (real runs)."""
+    from ganmpc_jax.errors import TableError
+
+    recs = json.loads((pathlib.Path(__file__).parents[1] / "results" / "pendulum.json").read_text())
+    assert len(recs) >= 3
+    main, side = tmp_path / "main", tmp_path / "side"
+    main.mkdir(), side.mkdir()
+    (main / "pendulum.json").write_text(json.dumps(recs[:2]))
+    newer = dict(recs[0], mean=recs[0]["mean"] + 0.5)  # a rerun of the first cell
+    (side / "pendulum.json").write_text(json.dumps([newer, *recs[2:]]))
+    merged = reproduce.merge("pendulum", main, [side])
+    assert [r["mean"] for r in merged] == [newer["mean"], recs[1]["mean"], *(r["mean"] for r in recs[2:])]
+    assert json.loads((main / "pendulum.json").read_text()) == merged
+    before = (main / "pendulum.json").read_text()
+    (side / "pendulum.json").write_text('[{"algo": "bc"')  # cut mid-write
+    with pytest.raises(TableError, match="side/pendulum.json: not a readable table file"):
+        reproduce.merge("pendulum", main, [side])
+    cart = json.loads((pathlib.Path(__file__).parents[1] / "results" / "cartpole.json").read_text())
+    (side / "pendulum.json").write_text(json.dumps(cart[:1]))
+    with pytest.raises(TableError, match="which the pendulum table does not have"):
+        reproduce.merge("pendulum", main, [side])
+    assert (main / "pendulum.json").read_text() == before  # nothing written by a refused merge
+    # The CLI: merges and renders; a missing folder or a flag --merge would ignore is one error line.
+    (side / "pendulum.json").write_text(json.dumps([newer]))
+    assert cli.main(["reproduce", "--table", "pendulum", "--merge", str(side), "--out", str(main)]) == 0
+    assert (main / "pendulum.md").is_file() and "| P1 |" in capsys.readouterr().out
+    assert cli.main(["reproduce", "--table", "pendulum", "--merge", str(tmp_path / "nope"), "--out", str(main)]) == 2
+    assert cli.main(["reproduce", "--table", "pendulum", "--merge", str(side), "--set", "gamma=2", "--out", str(main)]) == 2
+    assert cli.main(["reproduce", "--table", "cartpole", "--merge", str(side), "--out", str(main)]) == 2
+    err = capsys.readouterr().err
+    assert "no such folder" in err and "would be ignored" in err and "hold no cartpole.json" in err
+
