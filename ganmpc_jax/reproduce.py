@@ -504,8 +504,8 @@ def _devices_line(records: list[dict]) -> str:
 
 
 def _columns(task: str, records: list[dict]) -> list[str]:
-    """The algorithms a table shows: every one the paper's table has a number for and every one
-    recorded (a cell of neither kind reads ``not run``), in ``ALGOS`` order."""
+    """The algorithms a table shows, in ``ALGOS`` order: every one the paper's table has a number
+    for and every one recorded (a cell without a record reads ``not run``)."""
     papers = {a for row in table_rows(task) for a, v in row["paper"].items() if v}
     return [a for a in ALGOS if a in papers or any(r["algo"] == a for r in records)]
 
