@@ -342,10 +342,18 @@ def _as_json(x):
     return json.loads(json.dumps(x))
 
 
+def _cell_key(algo: str, variant: dict, preset: str | None, seeds: int, overrides: dict | None) -> tuple:
+    """What makes a record that cell: algorithm, variant, preset, seed count and overrides."""
+    return (algo, _as_json(variant), preset, seeds, _as_json(overrides or {}))
+
+
+def _record_key(rec: dict) -> tuple:
+    return _cell_key(rec.get("algo"), rec.get("variant"), rec.get("preset"), len(rec.get("seeds", [])),
+                     rec.get("overrides"))
+
+
 def _same_cell(rec: dict, cell: Cell, seeds: int, preset: str, overrides: dict) -> bool:
-    return (rec.get("algo") == cell.algo and rec.get("variant") == _as_json(dict(cell.physics))
-            and rec.get("preset") == preset and len(rec.get("seeds", [])) == seeds
-            and _as_json(rec.get("overrides", {})) == _as_json(overrides or {}))
+    return _record_key(rec) == _cell_key(cell.algo, dict(cell.physics), preset, seeds, overrides)
 
 
 _CONFIG_DEFAULTS = {f.name: f.default for f in dataclasses.fields(config_lib.TrainConfig)}
@@ -447,12 +455,6 @@ def _write_records(path: pathlib.Path, records: list[dict]) -> None:
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_text(json.dumps(records, indent=1))
     tmp.replace(path)  # a reader never sees half a file
-
-
-def _record_key(rec: dict) -> tuple:
-    """What makes two records the same cell (as ``_same_cell`` compares a record with a cell)."""
-    return (rec["algo"], json.dumps(rec["variant"], sort_keys=True), rec.get("preset"), len(rec["seeds"]),
-            json.dumps(rec.get("overrides") or {}, sort_keys=True))
 
 
 def merge(task: str, out: pathlib.Path, sources, log: Callable[[str], None] = lambda s: None) -> list[dict]:
