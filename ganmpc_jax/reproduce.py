@@ -370,6 +370,18 @@ def _recorded_config(rec: dict) -> dict | None:
 # Hyperparameters that only the MPC algorithms' training and planning read (the GAN and cost
 # updates, the MPC cost's weights): a BC cell computes the same whatever they are.
 _NOT_READ_BY_BC = ("lr", "r1", "polyak", "gamma", "action_weight")
+# Static settings a BC cell never reads either: the dynamics, N_Psi, cost, discriminator and value
+# models' shapes and fits (each from its own key of init's split, so the BC fit's keys stay the
+# same), the training loop BC skips, and the planner. BC reads the demonstrations (num_demos,
+# traj_len), its own fit (policy_hidden, bc_epochs, batch_size, lr_bc, clip) and the evaluation.
+# A default changed here (say pendulum's n_dyn) leaves its BC cells current. Tested: a BC cell run
+# with every one of these changed gives the same numbers.
+_STATIC_NOT_READ_BY_BC = (
+    "n_pre", "k_rollouts", "n_dyn", "n_mpc", "horizon", "gen_len", "dyn_hidden", "cost_hidden",
+    "next_state_hidden", "disc_hidden", "activation", "ilqr_iterations", "ns_epochs", "disc_steps",
+    "gen_steps", "state_mask", "cost_init_scale", "action_ref", "gen_rollout", "gen_start", "disc_input",
+    "stage_cost", "mpc_guess", "ilqr_cost_tol", "ilqr_line_search", "terminal_value", "value_discount",
+    "value_bandwidth")
 
 
 def _hparams_it_reads(hparams: dict | None, algo: str) -> dict | None:
@@ -378,13 +390,23 @@ def _hparams_it_reads(hparams: dict | None, algo: str) -> dict | None:
     return {k: v for k, v in hparams.items() if k not in _NOT_READ_BY_BC}
 
 
+def _config_it_reads(config: dict | None, algo: str) -> dict | None:
+    """What of a resolved config decides a cell's numbers (:func:`_what_it_computes`; for BC without
+    the settings only the MPC algorithms read)."""
+    config = _what_it_computes(config)
+    if config is None or algo != "bc":
+        return config
+    return {k: v for k, v in config.items() if k not in _STATIC_NOT_READ_BY_BC}
+
+
 def _same_settings(rec: dict, cell: Cell, seeds: int, preset: str, overrides: dict,
                    settings: tuple[dict, dict]) -> bool:
     """The same cell run with the same resolved settings: a record made before a default or a
     task's ``ours`` settings changed does not count, so resuming reruns it (a BC cell does not
-    compare the hyperparameters it never reads)."""
+    compare the settings it never reads)."""
     return (_same_cell(rec, cell, seeds, preset, overrides)
-            and _as_json(_what_it_computes(_recorded_config(rec))) == _as_json(_what_it_computes(settings[0]))
+            and _as_json(_config_it_reads(_recorded_config(rec), cell.algo))
+            == _as_json(_config_it_reads(settings[0], cell.algo))
             and _as_json(_hparams_it_reads(rec.get("hparams"), cell.algo))
             == _as_json(_hparams_it_reads(settings[1], cell.algo)))
 

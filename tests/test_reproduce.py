@@ -106,8 +106,8 @@ def test_a_tiny_table_records_resumes_and_renders(tmp_path):
     # A setting added to TrainConfig after a record was made counts at its default: not stale ...
     before = [dict(r, config={k: v for k, v in r["config"].items() if k != "gen_start"}) for r in recs]
     assert "(old settings)" not in reproduce.write_markdown("cartpole", before, tmp_path / "before.md")
-    # ... but a recorded value other than today's is.
-    other = [dict(recs[0], config=dict(recs[0]["config"], gen_start="replay")), recs[1]]
+    # ... but a recorded value other than today's is (one that BC reads: below).
+    other = [dict(recs[0], config=dict(recs[0]["config"], bc_epochs=7)), recs[1]]
     assert reproduce.write_markdown("cartpole", other, tmp_path / "other.md").count("(old settings)") == 2
     # A BC cell does not read the GAN's and the MPC cost's hyperparameters: a record made with another
     # polyak is current (BC computes the same); another lr_bc is still stale (above).
@@ -116,6 +116,20 @@ def test_a_tiny_table_records_resumes_and_renders(tmp_path):
     assert not reproduce._is_stale(polyak[0], "cartpole")
     hp = recs[0]["hparams"]
     assert reproduce._hparams_it_reads(hp, "gan-mpc") == hp and "polyak" not in reproduce._hparams_it_reads(hp, "bc")
+    # Nor the static settings only the MPC algorithms read: BC run with every one of them changed (but the
+    # two a BC cell cannot take: state_mask is cheetah's, disc_input gan-mpc's) gives the same numbers, so
+    # a record whose config differs from today's only there is current (another bc_epochs is not: above).
+    changed = dict(n_pre=2, k_rollouts=2, n_dyn=3, n_mpc=2, horizon=4, gen_len=4, dyn_hidden=(8,), cost_hidden=(8,),
+                   next_state_hidden=(8,), disc_hidden=4, activation="tanh", ilqr_iterations=3, ns_epochs=2,
+                   disc_steps=3, gen_steps=2, cost_init_scale=0.5, action_ref="zero", gen_rollout="receding",
+                   gen_start="replay", stage_cost="flow", mpc_guess="warm", ilqr_cost_tol=1e-3,
+                   ilqr_line_search="backtracking", terminal_value=1.0, value_discount=0.9, value_bandwidth=0.5)
+    assert set(changed) | {"state_mask", "disc_input"} == set(reproduce._STATIC_NOT_READ_BY_BC)
+    alt = reproduce.reproduce("cartpole", algos=["bc"], seeds=2, out=tmp_path / "alt", preset="smoke",
+                              overrides={**TINY, **changed}, variants=[rows[0]], demos=d)
+    assert alt[0]["seed_means"] == pytest.approx(recs[0]["seed_means"], rel=1e-6)
+    moved = dict(recs[0], config=dict(recs[0]["config"], **json.loads(json.dumps(changed))))
+    assert not reproduce._is_stale(moved, "cartpole") and reproduce._is_stale(other[0], "cartpole")
     mixed = [dict(recs[0], device="NVIDIA H200"), recs[1]]
     assert "[NVIDIA H200]" in reproduce.write_markdown("cartpole", mixed, tmp_path / "mixed.md")
     reproduce.write_chart("cartpole", recs, tmp_path / "cartpole.png")
