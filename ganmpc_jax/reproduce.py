@@ -374,8 +374,8 @@ _NOT_READ_BY_BC = ("lr", "r1", "polyak", "gamma", "action_weight")
 # models' shapes and fits (each from its own key of init's split, so the BC fit's keys stay the
 # same), the training loop BC skips, and the planner. BC reads the demonstrations (num_demos,
 # traj_len), its own fit (policy_hidden, bc_epochs, batch_size, lr_bc, clip) and the evaluation.
-# A default changed here (say pendulum's n_dyn) leaves its BC cells current. Tested: a BC cell run
-# with every one of these changed gives the same numbers.
+# A changed default of one of these (say pendulum's n_dyn) leaves the task's BC cells current.
+# Tested: a BC cell run with every one of these changed gives the same numbers.
 _STATIC_NOT_READ_BY_BC = (
     "n_pre", "k_rollouts", "n_dyn", "n_mpc", "horizon", "gen_len", "dyn_hidden", "cost_hidden",
     "next_state_hidden", "disc_hidden", "activation", "ilqr_iterations", "ns_epochs", "disc_steps",
@@ -384,19 +384,21 @@ _STATIC_NOT_READ_BY_BC = (
     "value_bandwidth")
 
 
+def _read_by(algo: str, settings: dict | None, not_read_by_bc: tuple[str, ...]) -> dict | None:
+    """``settings`` without the keys of ``not_read_by_bc`` when ``algo`` is BC; else as they are."""
+    if settings is None or algo != "bc":
+        return settings
+    return {k: v for k, v in settings.items() if k not in not_read_by_bc}
+
+
 def _hparams_it_reads(hparams: dict | None, algo: str) -> dict | None:
-    if hparams is None or algo != "bc":
-        return hparams
-    return {k: v for k, v in hparams.items() if k not in _NOT_READ_BY_BC}
+    return _read_by(algo, hparams, _NOT_READ_BY_BC)
 
 
 def _config_it_reads(config: dict | None, algo: str) -> dict | None:
     """What of a resolved config decides a cell's numbers (:func:`_what_it_computes`; for BC without
     the settings only the MPC algorithms read)."""
-    config = _what_it_computes(config)
-    if config is None or algo != "bc":
-        return config
-    return {k: v for k, v in config.items() if k not in _STATIC_NOT_READ_BY_BC}
+    return _read_by(algo, _what_it_computes(config), _STATIC_NOT_READ_BY_BC)
 
 
 def _same_settings(rec: dict, cell: Cell, seeds: int, preset: str, overrides: dict,

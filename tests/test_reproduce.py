@@ -128,7 +128,7 @@ def test_a_tiny_table_records_resumes_and_renders(tmp_path):
     alt = reproduce.reproduce("cartpole", algos=["bc"], seeds=2, out=tmp_path / "alt", preset="smoke",
                               overrides={**TINY, **changed}, variants=[rows[0]], demos=d)
     assert alt[0]["seed_means"] == pytest.approx(recs[0]["seed_means"], rel=1e-6)
-    moved = dict(recs[0], config=dict(recs[0]["config"], **json.loads(json.dumps(changed))))
+    moved = dict(recs[0], config=dict(recs[0]["config"], **reproduce._as_json(changed)))
     assert not reproduce._is_stale(moved, "cartpole") and reproduce._is_stale(other[0], "cartpole")
     mixed = [dict(recs[0], device="NVIDIA H200"), recs[1]]
     assert "[NVIDIA H200]" in reproduce.write_markdown("cartpole", mixed, tmp_path / "mixed.md")
