@@ -113,7 +113,7 @@ def disc_probe(run_dir, lr, steps, seed=0, r1=0.0):
     from ganmpc_jax import losses
     from ganmpc_jax.agent import make_generator
     from ganmpc_jax.runs import load_state
-    from ganmpc_jax.train import _demo_windows
+    from ganmpc_jax.train import _demo_windows, _replay_states
 
     _, models, hparams, _, data, step, state = load_state(run_dir)
     cfg = models.config
@@ -159,19 +159,19 @@ def learned_effect(run_dir, num_states, seed=0, step=None):
     from ganmpc_jax.agent import make_planner
     from ganmpc_jax.models import without_learned_term
     from ganmpc_jax.runs import load_state
-    from ganmpc_jax.train import _demo_windows
+    from ganmpc_jax.train import _demo_windows, _replay_states
 
     _, models, hparams, _, data, step, state = load_state(run_dir, step)
     if models.config.algo == "bc":
         raise SystemExit(f"{run_dir}: a bc run plans nothing; --learned-effect needs an MPC run")
     policy = policy_of(state, hparams)
-    k_win, k_buf, k_t = jax.random.split(jax.random.PRNGKey(seed), 3)
+    k_win, k_buf = jax.random.split(jax.random.PRNGKey(seed))
     half = num_states // 2
     demo_starts = _demo_windows(k_win, data, half, 1)[0][:, 0]
     count = int(state.buffer_count)  # 0 at checkpoint 0: no imitator states yet
-    rows = jax.random.randint(k_buf, (num_states - half,), 0, max(count, 1))
-    times = jax.random.randint(k_t, (num_states - half,), 0, state.buffer_obs.shape[1])
-    sets = [("demonstrator_states", demo_starts)] + ([("imitator_states", state.buffer_obs[rows, times])] if count else [])
+    sets = [("demonstrator_states", demo_starts)]
+    if count:  # drawn as training draws them (train._replay_states)
+        sets.append(("imitator_states", _replay_states(k_buf, state.buffer_obs, count, num_states - half)))
     plan = jax.jit(jax.vmap(make_planner(models), in_axes=(None, 0)))
     ablated = policy._replace(cost=without_learned_term(policy.cost))
     std = policy.obs_stats.std
