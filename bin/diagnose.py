@@ -113,7 +113,7 @@ def disc_probe(run_dir, lr, steps, seed=0, r1=0.0):
     from ganmpc_jax import losses
     from ganmpc_jax.agent import make_generator
     from ganmpc_jax.runs import load_state
-    from ganmpc_jax.train import _demo_windows, _replay_states
+    from ganmpc_jax.train import _demo_windows
 
     _, models, hparams, _, data, step, state = load_state(run_dir)
     cfg = models.config
