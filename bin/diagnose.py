@@ -32,8 +32,9 @@ does: it plans from ``--probe-states`` states (half the demonstrator's, half the
 the run's replay set) with the trained cost and again with the learned term removed (the terminal
 MLP's output layer zeroed, so ``alpha * learned = 0``; every other term and weight unchanged), and
 reports how far the first actions and the plans move and what share of the optimal plan cost the
-learned term makes. A first-action change of ~0 means the GAN (or L2) cost training has not changed
-a decision.
+learned term makes, and how far the plans move from their start state with and without the term
+(normalised RMS: does the learned term hold the system still?). A first-action change of ~0 means
+the GAN (or L2) cost training has not changed a decision.
 
     python bin/diagnose.py --learned-effect runs/p4
 """
@@ -182,10 +183,14 @@ def learned_effect(run_dir, num_states, seed=0, step=None):
         du = np.abs(np.asarray(a.us[:, 0] - b.us[:, 0])).max(axis=-1)
         dx = np.sqrt(np.mean(np.asarray((a.xs - b.xs) / std) ** 2, axis=(1, 2)))
         share = np.asarray((a.cost - b.cost) / np.maximum(np.abs(a.cost), 1e-12))
+
+        def motion(xs):  # how far a plan moves from its start state, normalised RMS per state
+            return float(np.sqrt(np.mean(np.asarray((xs - xs[:, :1]) / std) ** 2, axis=(1, 2))).mean())
         out[name] = dict(states=int(starts.shape[0]), first_action_change_mean=float(du.mean()),
                          first_action_change_max=float(du.max()), share_changed_over_0_05=float((du > 0.05).mean()),
                          plan_rms_change_normalised=float(dx.mean()),
-                         learned_share_of_plan_cost=float(np.median(share)))
+                         learned_share_of_plan_cost=float(np.median(share)),
+                         plan_motion_normalised=motion(a.xs), plan_motion_without_learned=motion(b.xs))
     print(json.dumps(out), flush=True)
 
 
