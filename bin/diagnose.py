@@ -178,14 +178,15 @@ def learned_effect(run_dir, num_states, seed=0, step=None):
     std = policy.obs_stats.std
     out = {"run": str(run_dir), "checkpoint": step, "algo": models.config.algo,
            "alpha": float(jax.nn.sigmoid(policy.cost.alpha_logit))}
+
+    def motion(xs):  # how far the plans move from their start states: normalised RMS, mean over states
+        return float(np.sqrt(np.mean(np.asarray((xs - xs[:, :1]) / std) ** 2, axis=(1, 2))).mean())
+
     for name, starts in sets:
         a, b = plan(policy, starts), plan(ablated, starts)
         du = np.abs(np.asarray(a.us[:, 0] - b.us[:, 0])).max(axis=-1)
         dx = np.sqrt(np.mean(np.asarray((a.xs - b.xs) / std) ** 2, axis=(1, 2)))
         share = np.asarray((a.cost - b.cost) / np.maximum(np.abs(a.cost), 1e-12))
-
-        def motion(xs):  # how far a plan moves from its start state, normalised RMS per state
-            return float(np.sqrt(np.mean(np.asarray((xs - xs[:, :1]) / std) ** 2, axis=(1, 2))).mean())
         out[name] = dict(states=int(starts.shape[0]), first_action_change_mean=float(du.mean()),
                          first_action_change_max=float(du.max()), share_changed_over_0_05=float((du > 0.05).mean()),
                          plan_rms_change_normalised=float(dx.mean()),
