@@ -156,7 +156,14 @@ def disc_probe(run_dir, lr, steps, seed=0, r1=0.0):
     print(json.dumps(out), flush=True)
 
 
-def learned_effect(run_dir, num_states, seed=0, step=None):
+def effect_plans(run_dir, num_states, seed=0, step=None):
+    """Plans of a trained MPC run with and without its learned term, for ``--learned-effect``.
+
+    Draws ``num_states // 2`` demonstrator states and the rest from the run's replay set (as
+    training draws them, ``train._replay_states``; none at checkpoint 0), plans from each with the
+    trained cost and with the learned term removed. Returns ``(head, std, sets)``: the run's
+    description, the observation std, and ``[(name, starts, trained_plan, ablated_plan), ...]``.
+    """
     from ganmpc_jax.agent import make_planner
     from ganmpc_jax.models import without_learned_term
     from ganmpc_jax.runs import load_state
@@ -171,19 +178,23 @@ def learned_effect(run_dir, num_states, seed=0, step=None):
     demo_starts = _demo_windows(k_win, data, half, 1)[0][:, 0]
     count = int(state.buffer_count)  # 0 at checkpoint 0: no imitator states yet
     sets = [("demonstrator_states", demo_starts)]
-    if count:  # drawn as training draws them (train._replay_states)
+    if count:
         sets.append(("imitator_states", _replay_states(k_buf, state.buffer_obs, count, num_states - half)))
     plan = jax.jit(jax.vmap(make_planner(models), in_axes=(None, 0)))
     ablated = policy._replace(cost=without_learned_term(policy.cost))
-    std = policy.obs_stats.std
-    out = {"run": str(run_dir), "checkpoint": step, "algo": models.config.algo,
-           "alpha": float(jax.nn.sigmoid(policy.cost.alpha_logit))}
+    head = {"run": str(run_dir), "checkpoint": step, "algo": models.config.algo,
+            "alpha": float(jax.nn.sigmoid(policy.cost.alpha_logit))}
+    return head, policy.obs_stats.std, [(name, starts, plan(policy, starts), plan(ablated, starts))
+                                        for name, starts in sets]
+
+
+def learned_effect(run_dir, num_states, seed=0, step=None):
+    out, std, sets = effect_plans(run_dir, num_states, seed, step)
 
     def motion(xs):  # how far the plans move from their start states: normalised RMS, mean over states
         return float(np.sqrt(np.mean(np.asarray((xs - xs[:, :1]) / std) ** 2, axis=(1, 2))).mean())
 
-    for name, starts in sets:
-        a, b = plan(policy, starts), plan(ablated, starts)
+    for name, starts, a, b in sets:
         du = np.abs(np.asarray(a.us[:, 0] - b.us[:, 0])).max(axis=-1)
         dx = np.sqrt(np.mean(np.asarray((a.xs - b.xs) / std) ** 2, axis=(1, 2)))
         share = np.asarray((a.cost - b.cost) / np.maximum(np.abs(a.cost), 1e-12))
