@@ -158,9 +158,10 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--table", required=True, type=_tables, metavar="TABLE[,TABLE...]|all",
                    help=f"one of {', '.join(TASKS)}, several comma separated, or all (the paper's three tables "
                         "in turn, each resumable)")
-    r.add_argument("--algos", default="bc,l2-mpc-sa,l2-mpc-s,gan-mpc",
+    r.add_argument("--algos",
                    help="comma separated, of bc, l2-mpc-sa, l2-mpc-s, gan-mpc, gan-mpc-partial (cheetah's "
-                        "partially observed demonstrator; added for --table cheetah when gan-mpc is asked)")
+                        "partially observed demonstrator); default: every column of the table (bc, l2-mpc-sa, "
+                        "l2-mpc-s, gan-mpc, and gan-mpc-partial for cheetah); given, exactly those")
     r.add_argument("--seeds", type=int, default=3, help="training seeds per cell, trained in one vmapped call (default 3)")
     r.add_argument("--preset", default="paper", choices=sorted(PRESETS))
     r.add_argument("--variants", help="only these rows, by the paper's labels, e.g. P1,P3 or 'P3 C2.5 D1.5'")
@@ -516,14 +517,26 @@ def _tables(text: str) -> list[str]:
     return list(dict.fromkeys(names))
 
 
+def _table_algos(table: str, algos: list[str] | None) -> list[str]:
+    """The columns ``reproduce`` runs for ``table``: ``--algos`` as given, else every column the
+    paper's table has (``gan-mpc-partial`` only in the cheetah's)."""
+    from ganmpc_jax import reproduce
+
+    if algos is not None:
+        return list(algos)
+    return [a for a in reproduce.ALGOS if a != "gan-mpc-partial" or table == "cheetah"]
+
+
 def cmd_reproduce(args) -> int:
     from ganmpc_jax import reproduce
 
     tables = args.table  # a list: _tables parsed it
-    algos = [a.strip() for a in args.algos.split(",") if a.strip()]
-    bad = [a for a in algos if a not in reproduce.ALGOS]
+    algos = [a.strip() for a in args.algos.split(",") if a.strip()] if args.algos is not None else None
+    bad = [a for a in algos or () if a not in reproduce.ALGOS]
     if bad:
         raise CliError(f"--algos: unknown {bad}; allowed {list(reproduce.ALGOS)}")
+    if algos == []:
+        raise CliError(f"--algos: empty; allowed {list(reproduce.ALGOS)}, comma separated")
     if args.seeds < 1:
         raise CliError(f"--seeds must be >= 1, got {args.seeds}")
     if args.eval_episodes is not None and args.eval_episodes < 1:
@@ -547,9 +560,7 @@ def cmd_reproduce(args) -> int:
     t0 = time.time()
     log = lambda s: print(f"[{time.time() - t0:7.1f}s] {s}", file=sys.stderr, flush=True)  # noqa: E731
     for table in tables:
-        table_algos = list(algos)
-        if table == "cheetah" and "gan-mpc" in table_algos and "gan-mpc-partial" not in table_algos:
-            table_algos.append("gan-mpc-partial")
+        table_algos = _table_algos(table, algos)
         if not reproduce.cells(table, table_algos, variants):  # e.g. only gan-mpc-partial, which is cheetah's
             log(f"{table}: no cell of --algos {args.algos} in this table; skipped")
             continue

@@ -155,6 +155,7 @@ def test_cell_progress_waits_for_every_seed_and_averages():
 
 @pytest.mark.parametrize("argv, needle", [
     (["reproduce", "--table", "pendulum", "--algos", "bc,nope"], "--algos"),
+    (["reproduce", "--table", "pendulum", "--algos", ","], "--algos: empty"),
     (["reproduce", "--table", "pendulum", "--variants", "P9"], "--variants"),
     (["reproduce", "--table", "pendulum", "--seeds", "0"], "--seeds"),
     (["reproduce", "--table", "pendulum", "--set", "nope=1"], "--set"),
@@ -172,6 +173,12 @@ def test_reproduce_bad_input_is_one_line(argv, needle, capsys, tmp_path):
 def test_table_list_keeps_its_order_and_all_is_the_papers():
     assert cli._tables("all") == ["cartpole", "pendulum", "cheetah"]
     assert cli._tables("pendulum, cartpole,pendulum") == ["pendulum", "cartpole"]
+
+
+def test_algos_given_are_run_as_given_and_the_default_is_every_column_of_the_table():
+    assert cli._table_algos("cheetah", ["gan-mpc"]) == ["gan-mpc"]
+    assert cli._table_algos("cheetah", None) == ["bc", "l2-mpc-sa", "l2-mpc-s", "gan-mpc", "gan-mpc-partial"]
+    assert cli._table_algos("pendulum", None) == ["bc", "l2-mpc-sa", "l2-mpc-s", "gan-mpc"]
 
 
 def test_reproduce_several_tables_skips_those_without_a_cell(capsys, tmp_path):
