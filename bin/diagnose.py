@@ -44,6 +44,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -206,6 +207,31 @@ def learned_effect(run_dir, num_states, seed=0, step=None):
     print(json.dumps(out), flush=True)
 
 
+class Pretrained(NamedTuple):
+    config: Any
+    hparams: Any
+    data: Any
+    models: Any  # GAN-MPC's, with the MPC policy
+    bc_models: Any  # the same settings with ``algo="bc"``: the BC policy alone
+    policy: Any
+    physics: dict
+    physics_params: Any  # the imitator's env parameters
+    init_s: float  # wall seconds of the pre-training (compile included)
+
+
+def pretrained(task, seed, physics=None, overrides=None) -> Pretrained:
+    """Algorithm 1's initialisation for one training seed, as ``ganmpc-jax train`` does it (paper
+    preset, GAN-MPC), and what the measurements need around it."""
+    physics, overrides = dict(physics or {}), dict(overrides or {})
+    config, hparams = cfg_lib.resolve(task, "gan-mpc", "paper", overrides)
+    data = demo_data(demos_lib.load(task), config)
+    models = make_models(config)
+    t0 = time.time()
+    state = jax.block_until_ready(compiled(models).init(jax.random.PRNGKey(seed), hparams, data))
+    return Pretrained(config, hparams, data, models, make_models(config.__class__(**{**config.__dict__, "algo": "bc"})),
+                      policy_of(state, hparams), physics, envs.physics_params(task, **physics), time.time() - t0)
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     p.add_argument("--task", default="pendulum")
@@ -234,20 +260,13 @@ def main():
         k, v = item.split("=")
         d0 = getattr(cfg_lib.TrainConfig(), k, 0.0)
         overrides[k] = v if isinstance(d0, str) else type(d0)(float(v)) if k in cfg_lib.STATIC_KEYS else float(v)
-    physics = _physics(args.physics)
-    config, hparams = cfg_lib.resolve(args.task, "gan-mpc", "paper", overrides)
-    data = demo_data(demos_lib.load(args.task), config)
-    models = make_models(config)
-    physics_params = envs.physics_params(args.task, **physics)
-    t0 = time.time()
-    state = compiled(models).init(jax.random.PRNGKey(args.seed), hparams, data)
-    jax.block_until_ready(state)
-    print(json.dumps(dict(stage="init", wall_s=round(time.time() - t0, 1))), flush=True)
-    policy = policy_of(state, hparams)
-    demo_ret = float(data.demo_return)
+    pre = pretrained(args.task, args.seed, _physics(args.physics), overrides)
+    print(json.dumps(dict(stage="init", wall_s=round(pre.init_s, 1))), flush=True)
+    config, models, bc_models, policy = pre.config, pre.models, pre.bc_models, pre.policy
+    physics, physics_params = pre.physics, pre.physics_params
+    demo_ret = float(pre.data.demo_return)
     eval_key = jax.random.PRNGKey(500_000 + args.seed)  # a tuning seed, apart from evaluation seeds
 
-    bc_models = make_models(config.__class__(**{**config.__dict__, "algo": "bc"}))
     results = {}
     for variant in args.variants.split(","):
         t0 = time.time()

@@ -10,25 +10,23 @@ return over 4 x 1000 steps (relative to the demonstrator).
 """
 
 import json
+import pathlib
 import sys
 
 import jax
 import numpy as np
 
-from ganmpc_jax import config as cfg_lib, demos as demos_lib, envs
-from ganmpc_jax.agent import env_rollouts, make_models
-from ganmpc_jax.train import compiled, demo_data, policy_of
+from ganmpc_jax.agent import env_rollouts
+from ganmpc_jax.train import compiled
 
-config, hparams = cfg_lib.resolve("cheetah", "gan-mpc", "paper", {})
-data = demo_data(demos_lib.load("cheetah"), config)
-models = make_models(config)
-bc_models = make_models(config.__class__(**{**config.__dict__, "algo": "bc"}))
-physics = envs.physics_params("cheetah")
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "bin"))
+from diagnose import pretrained  # noqa: E402  (bin/ is not a package)
+
 names = ["rootz", "rooty", "bthigh", "bshin", "bfoot", "fthigh", "fshin", "ffoot",
          "v_rootx", "v_rootz", "v_rooty", "v_bthigh", "v_bshin", "v_bfoot", "v_fthigh", "v_fshin", "v_ffoot"]
 for seed in map(int, sys.argv[1:]):
-    state = compiled(models).init(jax.random.PRNGKey(seed), hparams, data)
-    policy = policy_of(state, hparams)
+    pre = pretrained("cheetah", seed)
+    models, bc_models, policy, physics, data = pre.models, pre.bc_models, pre.policy, pre.physics_params, pre.data
     stats = policy.obs_stats
     obs, actions, _ = jax.jit(lambda k: env_rollouts(bc_models, policy, physics, k, 4, 500))(
         jax.random.PRNGKey(700_000 + seed))
