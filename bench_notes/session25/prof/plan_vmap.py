@@ -1,9 +1,9 @@
 """Time the MPC planner on the cheetah: track vs flow, one parameter set vs three vmapped."""
-import sys, time, pathlib
+import sys, time
 import jax, jax.numpy as jnp
 sys.path.insert(0, str(__import__("pathlib").Path(__file__).resolve().parents[3] / "bin"))
 from diagnose import pretrained
-from ganmpc_jax.agent import make_planner, make_models
+from ganmpc_jax.agent import make_planner
 
 B = int(sys.argv[1]) if len(sys.argv) > 1 else 16
 for stage in ("track", "flow"):
