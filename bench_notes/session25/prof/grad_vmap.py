@@ -7,7 +7,7 @@ from diagnose import pretrained
 from ganmpc_jax.agent import make_planner
 
 B = int(sys.argv[1]) if len(sys.argv) > 1 else 16
-for stage in ("track", "flow"):
+for stage in sys.argv[2].split(",") if len(sys.argv) > 2 else ("track", "flow"):
     pre = pretrained("cheetah", 100, overrides={"stage_cost": stage})
     policy = pre.policy
     plan = make_planner(pre.models)
