@@ -517,22 +517,13 @@ def _tables(text: str) -> list[str]:
     return list(dict.fromkeys(names))
 
 
-def _table_algos(table: str, algos: list[str] | None) -> list[str]:
-    """The columns ``reproduce`` runs for ``table``: ``--algos`` as given, else every column the
-    paper's table has (``gan-mpc-partial`` only in the cheetah's)."""
-    from ganmpc_jax import reproduce
-
-    if algos is not None:
-        return list(algos)
-    return [a for a in reproduce.ALGOS if a != "gan-mpc-partial" or table == "cheetah"]
-
-
 def cmd_reproduce(args) -> int:
     from ganmpc_jax import reproduce
 
     tables = args.table  # a list: _tables parsed it
-    algos = [a.strip() for a in args.algos.split(",") if a.strip()] if args.algos is not None else None
-    bad = [a for a in algos or () if a not in reproduce.ALGOS]
+    # Without --algos, every column; reproduce.cells keeps gan-mpc-partial to the cheetah's table.
+    algos = [a.strip() for a in args.algos.split(",") if a.strip()] if args.algos is not None else list(reproduce.ALGOS)
+    bad = [a for a in algos if a not in reproduce.ALGOS]
     if bad:
         raise CliError(f"--algos: unknown {bad}; allowed {list(reproduce.ALGOS)}")
     if algos == []:
@@ -560,11 +551,10 @@ def cmd_reproduce(args) -> int:
     t0 = time.time()
     log = lambda s: print(f"[{time.time() - t0:7.1f}s] {s}", file=sys.stderr, flush=True)  # noqa: E731
     for table in tables:
-        table_algos = _table_algos(table, algos)
-        if not reproduce.cells(table, table_algos, variants):  # e.g. only gan-mpc-partial, which is cheetah's
+        if not reproduce.cells(table, algos, variants):  # e.g. only gan-mpc-partial, which is cheetah's
             log(f"{table}: no cell of --algos {args.algos} in this table; skipped")
             continue
-        records = reproduce.reproduce(table, algos=table_algos, seeds=args.seeds, out=args.out, preset=args.preset,
+        records = reproduce.reproduce(table, algos=algos, seeds=args.seeds, out=args.out, preset=args.preset,
                                       overrides=overrides, variants=variants, resume=not args.no_resume, log=log,
                                       quiet=args.quiet)
         _render_table(table, records, args.out)

@@ -176,9 +176,10 @@ def test_table_list_keeps_its_order_and_all_is_the_papers():
 
 
 def test_algos_given_are_run_as_given_and_the_default_is_every_column_of_the_table():
-    assert cli._table_algos("cheetah", ["gan-mpc"]) == ["gan-mpc"]
-    assert cli._table_algos("cheetah", None) == ["bc", "l2-mpc-sa", "l2-mpc-s", "gan-mpc", "gan-mpc-partial"]
-    assert cli._table_algos("pendulum", None) == ["bc", "l2-mpc-sa", "l2-mpc-s", "gan-mpc"]
+    columns = lambda task, algos: list(dict.fromkeys(c.algo for c in reproduce.cells(task, algos)))  # noqa: E731
+    assert columns("cheetah", ["gan-mpc"]) == ["gan-mpc"]
+    assert columns("cheetah", list(reproduce.ALGOS)) == ["bc", "l2-mpc-sa", "l2-mpc-s", "gan-mpc", "gan-mpc-partial"]
+    assert columns("pendulum", list(reproduce.ALGOS)) == ["bc", "l2-mpc-sa", "l2-mpc-s", "gan-mpc"]
 
 
 def test_reproduce_several_tables_skips_those_without_a_cell(capsys, tmp_path):
