@@ -170,11 +170,24 @@ def suite_dir() -> pathlib.Path:
     return pathlib.Path(list(spec.submodule_search_locations)[0]) / "suite"
 
 
+_SETTOTALMASS = re.compile(r'\s+settotalmass="([^"]*)"')
+
+
 @functools.cache
 def _load_model_cached(xml: str) -> mujoco.MjModel:
     folder = suite_dir()
     assets = {f"./common/{p.name}": p.read_bytes() for p in sorted((folder / "common").glob("*.xml"))}
-    model = mujoco.MjModel.from_xml_string((folder / xml).read_text(), assets)
+    text = (folder / xml).read_text()
+    # MuJoCo 4 deprecates the compiler's `settotalmass` (cheetah.xml's 14 kg) and warns at every
+    # compile; the same scaling done on the compiled model gives bit-identical arrays (every numeric
+    # field of cheetah's model compared), so the attribute is dropped and applied here instead.
+    total = _SETTOTALMASS.search(text)
+    if total is not None:
+        text = text[: total.start()] + text[total.end():]
+    model = mujoco.MjModel.from_xml_string(text, assets)
+    if total is not None:
+        mujoco.mj_setTotalmass(model, float(total.group(1)))
+        mujoco.mj_setConst(model, mujoco.MjData(model))
     # MJX rejects the energy flag (pendulum, cartpole); it only computes mjData.energy, which
     # neither dm_control's tasks nor the dynamics read.
     model.opt.enableflags &= ~int(mujoco.mjtEnableBit.mjENBL_ENERGY)

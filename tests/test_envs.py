@@ -1,12 +1,12 @@
-"""Tests of ganmpc_jax.envs: API, bad input, rewards, and parity with dm_control (pendulum, cartpole).
-
-The cheetah's parity and rollouts are in test_envs_cheetah.py. Compiled shapes are kept few:
+"""Tests of ganmpc_jax.envs: API, bad input, rewards, and parity with dm_control (pendulum, cartpole,
+cheetah). Compiled shapes are kept few:
 one batched step per task serves parity, and small fixed batches serve the rest.
 """
 
 from __future__ import annotations
 
 import functools
+import logging
 import math
 import os
 
@@ -385,6 +385,25 @@ def assert_close_scaled(got, want, tol, what):
     scale = np.maximum(1.0, np.abs(want).max(axis=0))
     err = np.abs(got - want) / scale
     assert err.max() <= tol, f"{what}: max scaled error {err.max():.2e} > {tol} at {np.unravel_index(err.argmax(), err.shape)}"
+
+
+def test_cheetah_model_is_dm_controls_without_the_deprecated_attribute(capfd, caplog):
+    """cheetah.xml's `settotalmass` (deprecated in MuJoCo 4, a warning at every compile) is applied to
+    the compiled model instead: every numeric array equals dm_control's compile of the file."""
+    from envs import base
+
+    capfd.readouterr()
+    with caplog.at_level(logging.WARNING):  # MuJoCo's warnings go through `logging` (or stderr)
+        ours = base._load_model_cached.__wrapped__("cheetah.xml")
+    assert "settotalmass" not in caplog.text + "".join(capfd.readouterr())
+    ref = suite.load("cheetah", "run").physics.model.ptr
+    compared = 0
+    for name in dir(ref):
+        value = getattr(ref, name, None) if not name.startswith("_") else None
+        if isinstance(value, np.ndarray) and value.dtype.kind in "fiu":
+            np.testing.assert_array_equal(getattr(ours, name), value, err_msg=name)
+            compared += 1
+    assert compared > 100 and float(ours.body_mass.sum()) == pytest.approx(14.0, rel=1e-6)
 
 
 @pytest.mark.slow
