@@ -390,7 +390,7 @@ def assert_close_scaled(got, want, tol, what):
 def test_cheetah_model_is_dm_controls_without_the_deprecated_attribute(capfd, caplog):
     """cheetah.xml's `settotalmass` (deprecated in MuJoCo 4, a warning at every compile) is applied to
     the compiled model instead: every numeric array equals dm_control's compile of the file."""
-    from envs import base
+    from ganmpc_jax.envs import base
 
     capfd.readouterr()
     with caplog.at_level(logging.WARNING):  # MuJoCo's warnings go through `logging` (or stderr)
