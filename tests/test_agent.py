@@ -131,8 +131,8 @@ def test_settings_layer_paper_then_ours_then_preset():
     cfg, hp = config_lib.resolve("cartpole", "gan-mpc", "paper")  # ours for cartpole: Algorithm 1 literally
     assert (cfg.stage_cost, cfg.action_ref, cfg.disc_steps, hp.lr) == ("track", "zero", 1, pytest.approx(1e-5))
     assert cfg.n_dyn == 20  # cartpole's own dynamics epochs (session 17); the paper's 2 below
-    cfg, hp = config_lib.resolve("cheetah", "gan-mpc", "paper")  # no per-task choices: library defaults
-    assert (cfg.stage_cost, cfg.action_ref, hp.action_weight, cfg.n_dyn) == ("track", "guess", pytest.approx(0.3), 5)
+    cfg, hp = config_lib.resolve("cheetah", "gan-mpc", "paper")  # ours: the MPC held to its BC plan (session 26)
+    assert (cfg.stage_cost, cfg.action_ref, hp.action_weight, cfg.n_dyn) == ("track", "guess", pytest.approx(300.0), 5)
     lit, _ = config_lib.resolve("pendulum", "gan-mpc", "paper-literal")
     assert (lit.stage_cost, lit.mpc_guess, lit.ilqr_cost_tol, lit.ilqr_line_search) == ("track", "bc", None, "parallel")
     # paper-literal starts from the paper's settings alone: no task choice of ours survives it
