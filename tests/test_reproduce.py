@@ -41,7 +41,7 @@ def test_a_cell_with_progress_reports_once_each_and_gives_the_same_numbers(tmp_p
     logs = []  # this run reports progress from inside its compiled call (host callbacks)
     loud = reproduce.reproduce("cartpole", out=tmp_path / "p", log=logs.append, quiet=False, **kw)
     assert loud[0]["seed_means"] == quiet[0]["seed_means"]
-    progress = [s for s in logs if s.startswith("  P3 C2.5 D1.5 bc:")]
+    progress = [s for s in logs if s.startswith("  P3 C2.5 D1.5 bc:") and ": trained in " not in s]  # not progress
     assert [s.split(":")[1].split(" done")[0].split(" at")[0].strip() for s in progress] == (
         ["iteration 1/1"] + [f"evaluation {k}/10 steps" for k in range(1, 11)])  # once each, not per seed
 
