@@ -166,6 +166,9 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--preset", default="paper", choices=sorted(PRESETS))
     r.add_argument("--variants", help="only these rows, by the paper's labels, e.g. P1,P3 or 'P3 C2.5 D1.5'")
     r.add_argument("--eval-episodes", type=int, help="evaluation episodes per seed (default: the preset's; paper 50)")
+    r.add_argument("--eval-together", type=_eval_together, metavar="N|all",
+                   help="seeds per evaluation call, each call's seeds saved as it ends (default: 1 on a CPU, where "
+                        "it is as fast as all and a cut-short evaluation loses at most one seed; all on a GPU)")
     r.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results"), help="default results/")
     r.add_argument("--no-resume", action="store_true", help="rerun cells already in <out>/<table>.json (without it, a cell recorded with other "
                    "settings, e.g. before a default changed, is rerun and replaced; one with the same is skipped)")
@@ -517,6 +520,24 @@ def _tables(text: str) -> list[str]:
     return list(dict.fromkeys(names))
 
 
+def _eval_together(text: str) -> int | str:
+    """``--eval-together``: a whole number >= 1 or ``all``."""
+    if text.strip() == "all":
+        return "all"
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: a whole number >= 1 or all")
+    return n
+
+
+def _together(value: int | str | None, seeds: int) -> int | None:
+    """``--eval-together``'s value as :func:`ganmpc_jax.reproduce.run_cell` takes it."""
+    return seeds if value == "all" else value
+
+
 def cmd_reproduce(args) -> int:
     from ganmpc_jax import reproduce
 
@@ -556,7 +577,7 @@ def cmd_reproduce(args) -> int:
             continue
         records = reproduce.reproduce(table, algos=algos, seeds=args.seeds, out=args.out, preset=args.preset,
                                       overrides=overrides, variants=variants, resume=not args.no_resume, log=log,
-                                      quiet=args.quiet)
+                                      quiet=args.quiet, eval_together=_together(args.eval_together, args.seeds))
         _render_table(table, records, args.out)
         print(f"wrote {args.out / (table + '.json')}, .md and .png in {time.time() - t0:.0f}s", file=sys.stderr)
     return 0

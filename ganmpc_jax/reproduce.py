@@ -162,8 +162,8 @@ def train_then_evaluate(models, batched: tuple[bool, bool], progress: CellProgre
 
 def run_cell(cell: Cell, *, seeds: int, preset: str = "paper", overrides: dict | None = None,
              demos=None, log: Callable[[str], None] | None = None, runs_dir: pathlib.Path | None = None,
-             demos_ref: str | None = None, progress: bool = True) -> dict:
-    """Trains and evaluates ``seeds`` imitators of one cell in one compiled, vmapped call; with
+             demos_ref: str | None = None, progress: bool = True, eval_together: int | None = None) -> dict:
+    """Trains ``seeds`` imitators of one cell in one compiled, vmapped call and evaluates them; with
     ``log``, it reports what it saved and read, and with ``progress`` too each training iteration
     and evaluation piece (:class:`CellProgress`, from host callbacks inside the compiled calls).
 
@@ -175,7 +175,12 @@ def run_cell(cell: Cell, *, seeds: int, preset: str = "paper", overrides: dict |
     trained again: its states are restored. Each seed's evaluation is saved there too, as
     ``ganmpc-jax eval`` names it (:func:`seed_eval_path`), and a seed with one is not evaluated
     again: a cell cut short in its evaluation, or whose seeds were evaluated in other processes
-    (``ganmpc-jax eval <folder>/seed<k>``, one per core), is assembled from them."""
+    (``ganmpc-jax eval <folder>/seed<k>``, one per core), is assembled from them.
+
+    ``eval_together``: with ``runs_dir``, how many seeds one evaluation call takes (each call's
+    seeds saved as it ends, so a cell cut short in its evaluation keeps the seeds done); ``None``:
+    :func:`default_eval_together` (one on a CPU, where one call of S x E episodes is no faster than S
+    calls of E, all on an accelerator)."""
     cfg, hp = _resolve(cell, preset, overrides)
     data = demo_data(demos if demos is not None else demos_lib.load(cell.task), cfg)
     models = make_models(cfg)
@@ -216,23 +221,41 @@ def run_cell(cell: Cell, *, seeds: int, preset: str = "paper", overrides: dict |
     if done and log is not None:
         log(f"  {name}: seed(s) {', '.join(map(str, sorted(done)))} evaluated before "
             f"({seed_eval_path(folders[0], cfg, 0).name} and the like); evaluating {todo or 'none'}")
-    if todo:
+    together = default_eval_together(len(todo)) if eval_together is None else eval_together
+    if together < 1:
+        raise ValueError(f"eval_together must be >= 1 or None, got {eval_together}")
+    run = compiled_eval_grid(models, (False, False), progress is not None)
+    for c in range(0, len(todo), together):
+        chunk = todo[c:c + together]
         t_eval = time.time()
         if progress is not None:
-            progress.seeds = len(todo)  # the evaluation's events come once per seed evaluated
-        pick = np.asarray(todo)
+            progress.seeds = len(chunk)  # the evaluation's events come once per seed evaluated
+            progress.name = name if len(chunk) == len(todo) else f"{name} seed(s) {', '.join(map(str, chunk))}"
+        pick = np.asarray(chunk)
         with listening(progress):
-            fresh = np.asarray(jax.block_until_ready(compiled_eval_grid(models, (False, False), progress is not None)(
-                eval_keys[pick], jax.tree.map(lambda x: x[pick], states), hp, physics)))
-        share = (time.time() - t_eval) / len(todo)
-        for i, k in enumerate(todo):
+            fresh = np.asarray(jax.block_until_ready(run(eval_keys[pick], jax.tree.map(lambda x: x[pick], states),
+                                                         hp, physics)))
+        share = (time.time() - t_eval) / len(chunk)
+        for i, k in enumerate(chunk):
             done[k] = write_seed_eval(folders[k], cfg, k, fresh[i], float(data.demo_return), wall_s=share,
-                                      seeds_together=len(todo))
+                                      seeds_together=len(chunk))
+        if log is not None and len(chunk) < len(todo):
+            log(f"  {name}: seed(s) {', '.join(map(str, chunk))} evaluated in {time.time() - t_eval:.0f}s; saved")
+    if progress is not None:
+        progress.name = name
     returns = np.stack([np.asarray(done[k]["returns"], np.float64) for k in range(seeds)])
     evaluated_before = [{key: done[k].get(key) for key in ("wall_s", "device", "date", "seeds_together")}
                         for k in range(seeds) if k not in todo]
     return cell_record(cell, cfg, hp, returns, metrics, float(data.demo_return), time.time() - t0, preset=preset,
                        overrides=overrides, trained_before=trained_before, evaluated_before=evaluated_before or None)
+
+
+def default_eval_together(seeds: int) -> int:
+    """Seeds per evaluation call when none is asked for: one on a CPU (measured on pendulum P3's
+    seeds, session 16: 3 x 50 episodes in one call took 0.99x the time of 50 at a time, to the same
+    returns; one at a time, a cut-short evaluation loses at most one seed), all of them on an
+    accelerator, whose width the larger batch fills."""
+    return 1 if jax.default_backend() == "cpu" else max(1, seeds)
 
 
 def seed_eval_path(folder: pathlib.Path, cfg, seed: int) -> pathlib.Path:
@@ -415,7 +438,8 @@ def _same_settings(rec: dict, cell: Cell, seeds: int, preset: str, overrides: di
 
 def reproduce(task: str, *, algos, seeds: int, out: pathlib.Path, preset: str = "paper",
               overrides: dict | None = None, variants=None, resume: bool = True, demos=None,
-              log: Callable[[str], None] = lambda s: None, quiet: bool = True) -> list[dict]:
+              log: Callable[[str], None] = lambda s: None, quiet: bool = True,
+              eval_together: int | None = None) -> list[dict]:
     """Runs every cell of ``task``'s table not yet in ``<out>/<task>.json``; returns all records.
 
     ``log`` gets a line per cell; unless ``quiet``, also the cell's per-iteration progress
@@ -423,7 +447,8 @@ def reproduce(task: str, *, algos, seeds: int, out: pathlib.Path, preset: str = 
 
     A cell counts as recorded only with the same resolved settings (``config`` and ``hparams``);
     a stale record of it (made with other defaults) is rerun and replaced. ``demos`` (a
-    :class:`ganmpc_jax.demos.Demos`) defaults to the task's shipped set."""
+    :class:`ganmpc_jax.demos.Demos`) defaults to the task's shipped set. ``eval_together``: seeds
+    per evaluation call (:func:`run_cell`)."""
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"{task}.json"
@@ -441,7 +466,8 @@ def reproduce(task: str, *, algos, seeds: int, out: pathlib.Path, preset: str = 
         why = " (recorded with other settings: rerun)" if stale else ""
         log(f"[{i + 1}/{len(todo)}] {cell.label} {cell.algo}: {seeds} seed(s) in one compiled call{why} ...")
         rec = run_cell(cell, seeds=seeds, preset=preset, overrides=overrides, demos=demos,
-                       log=log, progress=not quiet, runs_dir=out / "runs" / task, demos_ref=demos_ref)
+                       log=log, progress=not quiet, runs_dir=out / "runs" / task, demos_ref=demos_ref,
+                       eval_together=eval_together)
         records = [r for r in records if not _same_cell(r, cell, seeds, preset, over)] + [rec]
         _write_records(path, records)
         paper = f" (paper {rec['paper'][0]:.3f})" if rec["paper"] else ""

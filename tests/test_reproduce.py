@@ -41,9 +41,12 @@ def test_a_cell_with_progress_reports_once_each_and_gives_the_same_numbers(tmp_p
     logs = []  # this run reports progress from inside its compiled call (host callbacks)
     loud = reproduce.reproduce("cartpole", out=tmp_path / "p", log=logs.append, quiet=False, **kw)
     assert loud[0]["seed_means"] == quiet[0]["seed_means"]
-    progress = [s for s in logs if s.startswith("  P3 C2.5 D1.5 bc:") and ": trained in " not in s]  # not progress
-    assert [s.split(":")[1].split(" done")[0].split(" at")[0].strip() for s in progress] == (
-        ["iteration 1/1"] + [f"evaluation {k}/10 steps" for k in range(1, 11)])  # once each, not per seed
+    def shown(prefix):  # the progress lines of one name, without the cell's other lines
+        return [s[len(prefix):].split(" done")[0].split(" at")[0].strip() for s in logs
+                if s.startswith(prefix) and ": trained in " not in s and "; saved" not in s]
+    assert shown("  P3 C2.5 D1.5 bc:") == ["iteration 1/1"]  # once, not per seed
+    for k in (0, 1):  # on a CPU the seeds are evaluated one call each (default_eval_together)
+        assert shown(f"  P3 C2.5 D1.5 bc seed(s) {k}:") == [f"evaluation {j}/10 steps" for j in range(1, 11)]
 
 
 def test_a_tiny_table_records_resumes_and_renders(tmp_path):
@@ -136,6 +139,40 @@ def test_a_tiny_table_records_resumes_and_renders(tmp_path):
     assert (tmp_path / "cartpole.png").read_bytes()[:4] == b"\x89PNG"
 
 
+def test_a_cell_cut_short_in_its_evaluation_keeps_the_seeds_it_finished(tmp_path, monkeypatch):
+    """On a CPU a cell's seeds are evaluated one call each, each saved as its call ends: a cell stopped
+    after its first seed's evaluation resumes with the second alone, to the numbers of one call of both."""
+    from conftest import record_test_demos
+
+    d = demos.load("cartpole", record_test_demos(tmp_path / "d" / "cartpole.npz", task="cartpole"))
+    kw = dict(algos=["bc"], seeds=2, preset="smoke", overrides=TINY, variants=["P3 C2.5 D1.5"], demos=d)
+    assert reproduce.default_eval_together(3) == 1  # this suite runs on a CPU
+    together = reproduce.reproduce("cartpole", out=tmp_path / "all", eval_together=2, **kw)
+    saved = reproduce.write_seed_eval
+    calls = []
+
+    def stop_after_the_first(*a, **k):
+        calls.append(k["seeds_together"])
+        if len(calls) > 1:
+            raise KeyboardInterrupt  # the session ends while the second seed's result is being saved
+        return saved(*a, **k)
+
+    monkeypatch.setattr(reproduce, "write_seed_eval", stop_after_the_first)
+    with pytest.raises(KeyboardInterrupt):
+        reproduce.reproduce("cartpole", out=tmp_path / "cut", **kw)
+    monkeypatch.setattr(reproduce, "write_seed_eval", saved)
+    assert calls == [1, 1] and not (tmp_path / "cut" / "cartpole.json").exists()
+    logs = []
+    resumed = reproduce.reproduce("cartpole", out=tmp_path / "cut", log=logs.append, **kw)
+    assert any("trained before" in s for s in logs)
+    assert any("seed(s) 0 evaluated before" in s and "evaluating [1]" in s for s in logs)
+    assert resumed[0]["seed_means"] == pytest.approx(together[0]["seed_means"], rel=1e-5)
+    assert [e["seeds_together"] for e in resumed[0]["evaluated_before"]] == [1]
+    with pytest.raises(ValueError, match="eval_together"):
+        reproduce.run_cell(reproduce.cells("cartpole", ["bc"], ["P1 C1 D1"])[0], seeds=1, preset="smoke",
+                           overrides=TINY, demos=d, runs_dir=tmp_path / "bad", eval_together=0)
+
+
 def test_cell_progress_waits_for_every_seed_and_averages():
     lines = []
     prog = reproduce.CellProgress("P3 gan-mpc", seeds=2, iterations=10, log=lines.append)
@@ -163,6 +200,8 @@ def test_cell_progress_waits_for_every_seed_and_averages():
     (["reproduce", "--table", "pendulum,nope"], "--table: unknown ['nope']"),
     (["reproduce", "--table", ","], "--table: unknown"),
     (["reproduce", "--table", "all", "--variants", "P1"], "--variants"),
+    (["reproduce", "--table", "pendulum", "--eval-together", "0"], "--eval-together: '0': a whole number >= 1 or all"),
+    (["reproduce", "--table", "pendulum", "--eval-together", "two"], "--eval-together"),
 ])
 def test_reproduce_bad_input_is_one_line(argv, needle, capsys, tmp_path):
     assert cli.main(argv + ["--out", str(tmp_path / "r")]) == 2
