@@ -403,7 +403,7 @@ _STATIC_NOT_READ_BY_BC = (
     "n_pre", "k_rollouts", "n_dyn", "n_mpc", "horizon", "gen_len", "dyn_hidden", "cost_hidden",
     "next_state_hidden", "disc_hidden", "activation", "ilqr_iterations", "ns_epochs", "disc_steps",
     "gen_steps", "state_mask", "cost_init_scale", "action_ref", "gen_rollout", "gen_start", "disc_input",
-    "stage_cost", "mpc_guess", "ilqr_cost_tol", "ilqr_line_search", "terminal_value", "value_discount",
+    "gen_objective", "stage_cost", "mpc_guess", "ilqr_cost_tol", "ilqr_line_search", "terminal_value", "value_discount",
     "value_bandwidth")
 
 

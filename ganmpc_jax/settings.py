@@ -36,6 +36,7 @@ CHOICES: dict[str, tuple[Any, ...]] = {
     "gen_rollout": ("plan", "receding"),
     "gen_start": ("demo", "replay"),
     "disc_input": ("absolute", "relative"),
+    "gen_objective": ("paper", "non_saturating"),
     "stage_cost": ("track", "flow"),
     "mpc_guess": ("bc", "warm"),
     "ilqr_line_search": ("parallel", "backtracking", "auto"),
@@ -127,6 +128,11 @@ class TrainConfig:
         paper's) or ``relative`` (each state minus the window's first state, so that where a window
         starts, which the generator cannot change, cannot decide the game; meant for
         ``gen_start="replay"``). ``gan-mpc`` only. Ours: ``absolute``.
+      gen_objective: the generator's loss on its windows given the discriminator's probability
+        ``Q``: ``paper`` (``E log(1 - Q)``, Algorithm 1's; its gradient in the logit is ``-Q``, so
+        it vanishes where the discriminator is sure, e.g. the cheetah's heavier rows, accuracy 1.00
+        and ``Q`` ~0.005) or ``non_saturating`` (``-E log Q``, gradient ``-(1 - Q)``: Goodfellow et
+        al.'s variant). ``gan-mpc`` only. Ours: ``paper``.
       terminal_value: weight ``w`` of an engineered terminal cost ``w (1 - V(x_H))`` from the
         demonstrator-occupancy value ``V`` (:mod:`ganmpc_jax.models.value`: high where the
         demonstrator soon spends its time where it spends most of it; read from the
@@ -168,6 +174,7 @@ class TrainConfig:
     gen_rollout: str = "plan"
     gen_start: str = "demo"
     disc_input: str = "absolute"
+    gen_objective: str = "paper"
     stage_cost: str = "track"
     mpc_guess: str = "bc"
     ilqr_cost_tol: float | None = None
@@ -216,6 +223,9 @@ class TrainConfig:
         if self.disc_input == "relative" and self.algo != "gan-mpc":
             raise ValueError(f"disc_input='relative' changes the discriminator, which only gan-mpc has; "
                              f"got algo={self.algo!r}")
+        if self.gen_objective != "paper" and self.algo != "gan-mpc":
+            raise ValueError(f"gen_objective={self.gen_objective!r} changes the GAN's generator loss, which only "
+                             f"gan-mpc has; got algo={self.algo!r}")
         if self.state_mask == "partial" and self.task != "cheetah":
             raise ValueError("state_mask='partial' is the paper's cheetah setting; use it with task=cheetah")
 

@@ -305,7 +305,8 @@ def train_step(state: TrainState, models: Models, hparams: HParams, physics, dat
 
         def gen_loss(cost_params):
             fake, _ = generated(cost_params)
-            return losses.generator_loss(state.disc, seen(fake), models.discriminator)
+            return losses.generator_loss(state.disc, seen(fake), models.discriminator,
+                                         non_saturating=cfg.gen_objective == "non_saturating")
     elif cfg.algo in ("l2-mpc-s", "l2-mpc-sa"):
         def gen_loss(cost_params):
             fake, fake_actions = generated(cost_params)

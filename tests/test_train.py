@@ -214,6 +214,27 @@ def test_relative_discriminator_input_is_gan_mpc_only():
             config_lib.resolve("pendulum", algo, "smoke", {"disc_input": "relative"})
 
 
+def test_non_saturating_generator_objective_is_gan_mpc_only():
+    cfg, _ = config_lib.resolve("cheetah", "gan-mpc", "smoke", {"gen_objective": "non_saturating"})
+    assert cfg.gen_objective == "non_saturating"
+    for algo in ("bc", "l2-mpc-s", "l2-mpc-sa"):
+        with pytest.raises(ValueError, match="gen_objective"):
+            config_lib.resolve("cheetah", algo, "smoke", {"gen_objective": "non_saturating"})
+    with pytest.raises(ValueError, match="gen_objective must be one of"):
+        config_lib.resolve("cheetah", "gan-mpc", "smoke", {"gen_objective": "wgan"})
+
+
+@SLOW
+def test_the_non_saturating_objective_reaches_the_generator_step(setup):
+    """``gen_objective`` picks the loss the generator's steps take: ``-E log Q`` is positive where the
+    paper's ``E log(1 - Q)`` is negative, for the same discriminator."""
+    cfg, hp, models, data, physics = setup
+    cfg2, _ = config_lib.resolve("pendulum", "gan-mpc", "smoke", dict(TINY, gen_objective="non_saturating"))
+    _, metrics = jax.jit(lambda k: train(k, make_models(cfg2), hp, physics, data))(jax.random.PRNGKey(0))
+    assert np.all(np.asarray(metrics["gen_loss"]) > 0)
+    assert np.all(np.isfinite(metrics["disc_loss"]))
+
+
 @SLOW
 def test_replay_starts_with_relative_windows_train(setup):
     cfg, hp, models, data, physics = setup
