@@ -129,10 +129,12 @@ class TrainConfig:
         starts, which the generator cannot change, cannot decide the game; meant for
         ``gen_start="replay"``). ``gan-mpc`` only. Ours: ``absolute``.
       gen_objective: the generator's loss on its windows given the discriminator's probability
-        ``Q``: ``paper`` (``E log(1 - Q)``, Algorithm 1's; its gradient in the logit is ``-Q``, so
-        it vanishes where the discriminator is sure, e.g. the cheetah's M2 F1 B1, accuracy ~1.00
-        and ``Q`` ~0.001-0.01) or ``non_saturating`` (``-E log Q``, gradient ``-(1 - Q)``: Goodfellow et
-        al.'s variant). ``gan-mpc`` only. Ours: ``paper``.
+        ``Q``: ``paper`` (``E log(1 - Q)``, Algorithm 1's; its gradient in a window's logit is
+        ``-Q``, so where the discriminator is sure, e.g. the cheetah's M2 F1 B1, accuracy ~1.00 and
+        ``Q`` ~0.001-0.01, the windows it finds least fake carry the step) or ``non_saturating``
+        (``-E log Q``, gradient ``-(1 - Q)``: every window alike; Goodfellow et al.'s variant).
+        Adam rescales either to steps of ~``lr``, so the two differ in direction, not step size.
+        ``gan-mpc`` only. Ours: ``paper``.
       terminal_value: weight ``w`` of an engineered terminal cost ``w (1 - V(x_H))`` from the
         demonstrator-occupancy value ``V`` (:mod:`ganmpc_jax.models.value`: high where the
         demonstrator soon spends its time where it spends most of it; read from the
