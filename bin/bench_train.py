@@ -71,7 +71,7 @@ def main(argv=None) -> int:
     for item in filter(None, args.set.split(",")):
         k, v = item.split("=")
         overrides[k] = _value(v)
-    cfg, hp = config_lib.resolve(args.task, args.algo, args.preset, overrides)
+    cfg, hp = config_lib.resolve(args.task, args.algo, args.preset, overrides, physics=physics)
     demo_note = "shipped"
     if args.demos:
         d = demos_lib.load(args.task, args.demos)

@@ -223,7 +223,7 @@ def pretrained(task, seed, physics=None, overrides=None) -> Pretrained:
     """Algorithm 1's initialisation for one training seed, as ``ganmpc-jax train`` does it (paper
     preset, GAN-MPC), and what the measurements need around it."""
     physics, overrides = dict(physics or {}), dict(overrides or {})
-    config, hparams = cfg_lib.resolve(task, "gan-mpc", "paper", overrides)
+    config, hparams = cfg_lib.resolve(task, "gan-mpc", "paper", overrides, physics=physics)
     data = demo_data(demos_lib.load(task), config)
     models = make_models(config)
     t0 = time.time()

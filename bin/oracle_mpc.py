@@ -238,7 +238,8 @@ def main():
         overrides = parse_set(args.set, hparams=True)  # the CLI's --set: its keys and value checks
     except CliError as e:
         raise SystemExit(str(e)) from None
-    config, hparams = cfg_lib.resolve(task, "gan-mpc", "paper", {**overrides, "stage_cost": "flow"})
+    config, hparams = cfg_lib.resolve(task, "gan-mpc", "paper", {**overrides, "stage_cost": "flow"},
+                                        physics=physics)
     demos = demos_lib.load(task)
     data = demo_data(demos, config)
     n = data.obs.shape[-1]

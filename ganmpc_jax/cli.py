@@ -85,7 +85,8 @@ def _attribute_docs(cls) -> dict[str, str]:
 
 def _parser() -> argparse.ArgumentParser:
     # The JAX-free settings only: --help and argument errors answer without importing JAX.
-    from ganmpc_jax.settings import ALGOS, CHOICES, FLOAT_ALLOWED, HPARAM_KEYS, PRESETS, STATIC_KEYS, TASKS, TrainConfig, our_settings
+    from ganmpc_jax.settings import (ALGOS, CHOICES, FLOAT_ALLOWED, HPARAM_KEYS, PRESETS, STATIC_KEYS, TASKS, TrainConfig,
+                                     _task_file, our_settings)
     from ganmpc_jax.settings import HParamsSpec as HParams
 
     p = _Parser(prog="ganmpc-jax", description="GAN-MPC in JAX (Burnwal et al., 2023).")
@@ -122,10 +123,14 @@ def _parser() -> argparse.ArgumentParser:
         "Values in () are what is allowed.")
     fields = {f.name: f for f in dataclasses.fields(TrainConfig)}
     docs = {**_attribute_docs(TrainConfig), **_attribute_docs(HParams)}
-    per_task = {task: our_settings(task) for task in TASKS}
+    per_task = {task: our_settings(task) for task in TASKS}  # at the demonstrator's body
+    by_body = {task: {k for e in _task_file(task).get("ours", {}).get("by_physics", []) for k in e["settings"]}
+               for task in TASKS}
 
     def ours(key):  # a task's measured choice that replaces the library default
-        got = [f"{task} {v:g}" if isinstance(v, (int, float)) else f"{task} {v}"
+        got = [(f"{task} {v:g}" if isinstance(v, (int, float)) else f"{task} {v}")
+               + (" at the demonstrator's body (per body: configs/<task>.json, ours.by_physics)"
+                  if key in by_body[task] else "")
                for task, s in per_task.items() if (v := s.get(key)) is not None and not isinstance(v, (list, bool))]
         return f"; ours: {', '.join(got)}" if got else ""
 
@@ -395,8 +400,8 @@ def cmd_train(args) -> int:
     overrides = {k: getattr(args, k) for k in cfg_lib.STATIC_KEYS + cfg_lib.HPARAM_KEYS
                  if k not in ("task", "algo") and getattr(args, k, None) is not None}
     try:
-        config, hparams = cfg_lib.resolve(args.task, args.algo, args.preset, overrides)
         physics_params = envs.physics_params(args.task, **physics)  # validates the physics
+        config, hparams = cfg_lib.resolve(args.task, args.algo, args.preset, overrides, physics=physics)
     except ValueError as e:
         raise CliError(str(e)) from None
     out = args.out or _default_out(args.task, args.algo, physics, args.seed, args.preset)
@@ -642,14 +647,12 @@ def cmd_sweep(args) -> int:
         raise CliError(f"--seeds must be >= 1, got {args.seeds}")
     overrides = _parse_set(args.set)
     points = sweep.grid(physics, hparams, args.seeds, args.first_seed)
-    from ganmpc_jax import config as cfg_lib, envs
+    from ganmpc_jax import envs
 
     try:
         for p in points:
             envs.physics_params(args.task, **p["physics"])
-        _, hp0 = cfg_lib.resolve(args.task, args.algo, args.preset, overrides)
-        for p in points:
-            hp0.replace(**p["hparams"]).validate()
+        sweep.point_hparams(args.task, args.algo, points, preset=args.preset, overrides=overrides)
     except ValueError as e:
         raise CliError(str(e)) from None
     if (args.out / "summary.json").exists() or any((args.out / sweep._name(p) / "config.json").exists() for p in points):

@@ -58,10 +58,12 @@ class HParams(HParamsSpec):
 
 
 def resolve(task: str, algo: str = "gan-mpc", preset: str = "paper",
-            overrides: Mapping[str, Any] | None = None) -> tuple[TrainConfig, HParams]:
-    """Paper defaults of ``task``, then our measured per-task choices (``configs/<task>.json``'s
-    ``ours``; left out under a preset in ``PRESETS_WITHOUT_OURS``, i.e. ``paper-literal``), then
-    ``preset``, then ``overrides`` (static or traced keys).
+            overrides: Mapping[str, Any] | None = None,
+            physics: Mapping[str, Any] | None = None) -> tuple[TrainConfig, HParams]:
+    """Paper defaults of ``task``, then our measured choices for it (``configs/<task>.json``'s
+    ``ours``, with those for the imitator's ``physics``, :func:`our_settings`; ``None``: the
+    demonstrator's body; left out under a preset in ``PRESETS_WITHOUT_OURS``, i.e.
+    ``paper-literal``), then ``preset``, then ``overrides`` (static or traced keys).
 
     Raises:
       ValueError: for an unknown preset or key, or a value out of range, naming it.
@@ -70,7 +72,7 @@ def resolve(task: str, algo: str = "gan-mpc", preset: str = "paper",
         raise ValueError(f"preset must be one of {list(PRESETS)}, got {preset!r}")
     merged: dict[str, Any] = dict(paper_settings(task))
     if preset not in PRESETS_WITHOUT_OURS:
-        merged.update(our_settings(task))
+        merged.update(our_settings(task, physics))
     merged.update(PRESETS[preset])
     merged.update(overrides or {})
     unknown = set(merged) - set(STATIC_KEYS) - set(HPARAM_KEYS) - {"task", "algo"}

@@ -351,7 +351,7 @@ def _resolve(cell: Cell, preset: str, overrides: dict | None):
     algo = cell.algo
     if algo == "gan-mpc-partial":
         algo, over["state_mask"] = "gan-mpc", "partial"
-    return config_lib.resolve(cell.task, algo, preset, over)
+    return config_lib.resolve(cell.task, algo, preset, over, physics=dict(cell.physics))
 
 
 def _cell_settings(cell: Cell, preset: str, overrides: dict) -> tuple[dict, dict]:

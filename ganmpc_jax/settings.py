@@ -302,10 +302,27 @@ def _task_file(task: str) -> dict[str, Any]:
     return json.loads(_task_text(task))
 
 
-def our_settings(task: str) -> dict[str, Any]:
-    """Our measured per-task choices (``configs/<task>.json``'s ``ours.settings``), applied after the
-    paper's settings and before a preset; empty where the library defaults are used."""
-    return dict(_task_file(task).get("ours", {}).get("settings", {}))
+def our_settings(task: str, physics: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """Our measured choices for ``task`` (``configs/<task>.json``'s ``ours.settings``), then those of
+    each ``ours.by_physics`` entry whose ``physics`` the imitator's ``physics`` matches (both with
+    the task's defaults filled in; ``None``: the demonstrator's body), applied after the paper's
+    settings and before a preset; empty where the library defaults are used. A per-physics entry
+    may set traced hyperparameters only, so that one sweep over physics still compiles once.
+
+    Raises:
+      ValueError: bad physics keywords (:func:`check_physics`), or an entry setting a static key."""
+    ours = _task_file(task).get("ours", {})
+    out = dict(ours.get("settings", {}))
+    entries = ours.get("by_physics", [])
+    if entries:
+        imitator = check_physics(task, physics or {})
+        for entry in entries:
+            static = sorted(set(entry["settings"]) - set(HPARAM_KEYS))
+            if static:
+                raise ValueError(f"configs/{task}.json: ours.by_physics may set hyperparameters only, got {static}")
+            if check_physics(task, entry["physics"]) == imitator:
+                out.update(entry["settings"])
+    return out
 
 
 def paper_settings(task: str) -> dict[str, Any]:

@@ -31,7 +31,7 @@ from ganmpc_jax.reproduce import CellProgress, train_then_evaluate
 from ganmpc_jax.runs import IN_MEMORY, save_trained
 from ganmpc_jax.train import demo_data
 
-__all__ = ["IN_MEMORY", "grid", "run_sweep"]
+__all__ = ["IN_MEMORY", "grid", "point_hparams", "run_sweep"]
 
 
 def grid(physics: dict[str, list], hparams: dict[str, list], seeds: int, first_seed: int = 0) -> list[dict]:
@@ -44,6 +44,14 @@ def grid(physics: dict[str, list], hparams: dict[str, list], seeds: int, first_s
             for s in range(first_seed, first_seed + seeds):
                 points.append(dict(physics=dict(zip(p_keys, p_vals)), hparams=dict(zip(h_keys, h_vals)), seed=s))
     return points
+
+
+def point_hparams(task: str, algo: str, points: list[dict], *, preset: str = "paper",
+                  overrides: dict | None = None) -> list:
+    """Each point's :class:`~ganmpc_jax.config.HParams`: the task's settings for the point's physics
+    (with ``configs/<task>.json``'s ``ours.by_physics``), then ``overrides``, then the point's own."""
+    return [config_lib.resolve(task, algo, preset, overrides, physics=p["physics"])[1].replace(**p["hparams"]).validate()
+            for p in points]
 
 
 def _name(point: dict) -> str:
@@ -112,7 +120,7 @@ def run_sweep(task: str, algo: str, points: list[dict], out: pathlib.Path, *, pr
       One record per point: its physics, hyperparameters, seed, returns, relative reward.
     """
     out = pathlib.Path(out)
-    cfg, hp0 = config_lib.resolve(task, algo, preset, overrides)
+    cfg, _ = config_lib.resolve(task, algo, preset, overrides)  # static settings: one per sweep
     if isinstance(demos, demos_lib.Demos):
         demos_ref = IN_MEMORY
     else:
@@ -120,7 +128,7 @@ def run_sweep(task: str, algo: str, points: list[dict], out: pathlib.Path, *, pr
         demos = demos_lib.load(task, demos)
     data = demo_data(demos, cfg)
     models = make_models(cfg)
-    hps = [hp0.replace(**p["hparams"]).validate() for p in points]
+    hps = point_hparams(task, algo, points, preset=preset, overrides=overrides)
     hp = jax.tree.map(lambda *xs: jnp.stack([jnp.asarray(x, jnp.float32) for x in xs]), *hps)
     physics = envs.stack([envs.physics_params(task, **p["physics"]) for p in points])
     keys = jnp.stack([jax.random.PRNGKey(p["seed"]) for p in points])

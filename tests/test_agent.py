@@ -133,6 +133,15 @@ def test_settings_layer_paper_then_ours_then_preset():
     assert cfg.n_dyn == 20  # cartpole's own dynamics epochs (session 17); the paper's 2 below
     cfg, hp = config_lib.resolve("cheetah", "gan-mpc", "paper")  # ours: the MPC held to its BC plan (session 26)
     assert (cfg.stage_cost, cfg.action_ref, hp.action_weight, cfg.n_dyn) == ("track", "guess", pytest.approx(300.0), 5)
+    # ... at the demonstrator's body only; every other body keeps the library's 0.3 (session 27).
+    for physics, weight in (({"torso_mass": 1.0}, 300.0), ({"torso_mass": 2.0}, 0.3),
+                            ({"broken_ankle": "front"}, 0.3), ({"torso_mass": 1.25, "broken_ankle": "back"}, 0.3)):
+        c2, h2 = config_lib.resolve("cheetah", "l2-mpc-s", "paper", physics=physics)
+        assert h2.action_weight == pytest.approx(weight) and c2 == dataclasses.replace(cfg, algo="l2-mpc-s"), physics
+    assert config_lib.resolve("cheetah", "gan-mpc", "paper", {"action_weight": 5.0},
+                              physics={"torso_mass": 1.0})[1].action_weight == pytest.approx(5.0)  # overrides last
+    with pytest.raises(ValueError, match="torso_mass"):
+        config_lib.resolve("cheetah", "gan-mpc", "paper", physics={"torso_mass": 0.0})
     lit, _ = config_lib.resolve("pendulum", "gan-mpc", "paper-literal")
     assert (lit.stage_cost, lit.mpc_guess, lit.ilqr_cost_tol, lit.ilqr_line_search) == ("track", "bc", None, "parallel")
     # paper-literal starts from the paper's settings alone: no task choice of ours survives it
@@ -141,6 +150,30 @@ def test_settings_layer_paper_then_ours_then_preset():
     assert (lit.n_dyn, lit.disc_steps, lit.cost_init_scale, lit_hp.lr) == (2, 1, 1.0, pytest.approx(1e-5))
     over, _ = config_lib.resolve("pendulum", "gan-mpc", "paper", {"stage_cost": "track"})
     assert over.stage_cost == "track"
+
+
+def test_per_body_settings_are_hyperparameters_only_and_reach_sweeps_and_cells(monkeypatch):
+    """``ours.by_physics``: a sweep over bodies gets each body's value in one compile (traced only),
+    a table cell its row's; an entry setting a static key is refused, naming the file."""
+    from ganmpc_jax import reproduce, settings, sweep
+
+    points = sweep.grid({"torso_mass": [1.0, 2.0]}, {}, seeds=1)
+    assert [h.action_weight for h in sweep.point_hparams("cheetah", "gan-mpc", points)] == pytest.approx([300.0, 0.3])
+    assert [h.action_weight for h in sweep.point_hparams("cheetah", "gan-mpc", points, preset="paper-literal")] == (
+        pytest.approx([0.01, 0.01]))  # paper-literal: none of ours
+    labels = {c.label: reproduce._resolve(c, "paper", {})[1].action_weight for c in reproduce.cells("cheetah", ["gan-mpc"])}
+    assert labels.pop("M1 F1 B1") == pytest.approx(300.0) and len(labels) == 11
+    assert all(w == pytest.approx(0.3) for w in labels.values()), labels
+    real = settings._task_file
+
+    def with_static(task):
+        out = real(task)
+        out["ours"]["by_physics"][0]["settings"]["n_dyn"] = 7
+        return out
+
+    monkeypatch.setattr(settings, "_task_file", with_static)
+    with pytest.raises(ValueError, match=r"configs/cheetah.json: ours.by_physics may set hyperparameters only.*n_dyn"):
+        config_lib.resolve("cheetah", "gan-mpc", "paper")
 
 
 def test_the_terminal_value_enters_the_terminal_cost_only_whether_t_is_constant_or_traced():
