@@ -207,6 +207,9 @@ def _parser() -> argparse.ArgumentParser:
                    "compilation cache)")
     w.add_argument("--set", metavar="KEY=VALUE,...", help="fixed static settings for the whole sweep, e.g. "
                    "eval_episodes=10,n_mpc=5,dyn_hidden=64/64 (these change the compiled program, so they cannot vary)")
+    w.add_argument("--resume", action="store_true", help="continue the sweep in --out that was cut short after "
+                   "training (same command plus --resume): its points' checkpoints are restored and evaluated, not "
+                   "trained again; refused if they were trained with other settings")
 
     v = sub.add_parser("render", help="an MP4 of a run's policy beside a demonstration (needs ganmpc-jax[render])")
     v.add_argument("run_dir", type=pathlib.Path)
@@ -655,14 +658,16 @@ def cmd_sweep(args) -> int:
         sweep.point_hparams(args.task, args.algo, points, preset=args.preset, overrides=overrides)
     except ValueError as e:
         raise CliError(str(e)) from None
-    if (args.out / "summary.json").exists() or any((args.out / sweep._name(p) / "config.json").exists() for p in points):
-        raise CliError(f"{args.out} already holds a sweep (or the trained points of one cut short: `ganmpc-jax eval` "
-                       "takes each point's folder); choose another --out")
+    if (args.out / "summary.json").exists():
+        raise CliError(f"{args.out} already holds a finished sweep ({args.out / 'summary.md'}); choose another --out")
+    if not args.resume and any((args.out / sweep._name(p) / "config.json").exists() for p in points):
+        raise CliError(f"{args.out} already holds the points of a sweep cut short; continue it with the same command "
+                       "and --resume, or choose another --out")
     _writable_dir(args.out)
     t0 = time.time()
     log = lambda s: print(f"[{time.time() - t0:7.1f}s] {s}", file=sys.stderr, flush=True)  # noqa: E731
     sweep.run_sweep(args.task, args.algo, points, args.out, preset=args.preset, overrides=overrides, log=log,
-                    quiet=args.quiet)
+                    quiet=args.quiet, resume=args.resume)
     print((args.out / "summary.md").read_text())
     return 0
 

@@ -7,7 +7,8 @@ run's (:mod:`ganmpc_jax.runs`): ``config.json`` (its resolved settings), ``metri
 metric per iteration), ``checkpoints/<n_mpc>/`` (the trained state, orbax) and ``eval.json``, so
 ``ganmpc-jax eval`` / ``render`` and :func:`ganmpc_jax.load_policy` take it. Training and evaluation
 are two compiled programs and the checkpoints are written between them: a sweep stopped during its
-evaluation keeps every trained point. ``summary.json`` / ``summary.md`` list them all.
+evaluation keeps every trained point, and ``resume=True`` (``ganmpc-jax sweep --resume``) restores
+them and evaluates them without training again. ``summary.json`` / ``summary.md`` list them all.
 
     >>> points = grid({"pole_mass": [1.0, 3.0]}, {"lr": [1e-4, 1e-3]}, seeds=2)   # 8 runs
 """
@@ -27,11 +28,12 @@ import numpy as np
 from ganmpc_jax import config as config_lib, demos as demos_lib, envs
 from ganmpc_jax.agent import make_models
 from ganmpc_jax.evaluate import eval_seed, relative_reward
-from ganmpc_jax.reproduce import CellProgress, train_then_evaluate
-from ganmpc_jax.runs import IN_MEMORY, save_trained
-from ganmpc_jax.train import demo_data
+from ganmpc_jax.errors import RunError
+from ganmpc_jax.reproduce import CellProgress, _what_it_computes, train_then_evaluate
+from ganmpc_jax.runs import IN_MEMORY, load_trained, save_trained
+from ganmpc_jax.train import compiled_eval_grid, demo_data, listening
 
-__all__ = ["IN_MEMORY", "grid", "point_hparams", "run_sweep"]
+__all__ = ["IN_MEMORY", "grid", "point_hparams", "run_sweep", "trained_points"]
 
 
 def grid(physics: dict[str, list], hparams: dict[str, list], seeds: int, first_seed: int = 0) -> list[dict]:
@@ -103,12 +105,49 @@ def _summary_md(task, algo, preset, settings, wall, records, point_means) -> str
     return "\n".join(lines) + "\n"
 
 
+def trained_points(out: pathlib.Path, points: list[dict], *, config: dict, hparams: list[dict], preset: str,
+                   demos: str | None) -> bool:
+    """Whether ``out`` holds every point of this sweep trained (each folder's ``trained.json``, which
+    :func:`~ganmpc_jax.runs.save_trained` writes last) with these settings: ``False`` where none is
+    trained; one :class:`~ganmpc_jax.errors.RunError` naming the folder where only some are, or
+    where a point was trained with other settings (``config``, ``hparams``: as ``config.json``
+    records them), so that nothing saved is overwritten or mixed into another sweep."""
+    folders = [pathlib.Path(out) / _name(p) for p in points]
+    done = [(f / "trained.json").is_file() for f in folders]
+    if not any(done):
+        return False
+    if not all(done):
+        missing = [f.name for f, d in zip(folders, done) if not d]
+        raise RunError(f"{out}: points {missing} are not trained (no trained.json) while others are; a sweep trains "
+                       "its points together, so continue it in another --out")
+    for f, p, hp in zip(folders, points, hparams):
+        try:
+            old = json.loads((f / "config.json").read_text())
+            if not isinstance(old, dict):
+                raise ValueError(f"a JSON {type(old).__name__}, not an object")
+        except (OSError, ValueError) as e:
+            raise RunError(f"{f}/config.json: not a readable run config ({e})") from None
+        old["config"] = _what_it_computes(old.get("config"))  # how episodes are batched may change on resuming
+        new = dict(config=_what_it_computes(config), hparams=hp, physics=p["physics"], seed=p["seed"], preset=preset,
+                   demos=demos)
+        diff = [k for k, v in new.items() if old.get(k) != json.loads(json.dumps(v))]
+        if diff:
+            raise RunError(f"{f}: trained with other settings than this sweep's ({', '.join(diff)} differ); "
+                           "choose another --out")
+    return True
+
+
 def run_sweep(task: str, algo: str, points: list[dict], out: pathlib.Path, *, preset: str = "paper",
-              overrides: dict | None = None, demos=None, log=lambda s: None, quiet: bool = True) -> list[dict]:
+              overrides: dict | None = None, demos=None, log=lambda s: None, quiet: bool = True,
+              resume: bool = False) -> list[dict]:
     """Trains every grid point in one compiled, vmapped call, saves each point's run folder and
     checkpoint, then evaluates them all in a second call. Unless ``quiet``, ``log`` also gets a line
     per training iteration and evaluation tenth (means over the grid points;
     :class:`ganmpc_jax.reproduce.CellProgress`).
+
+    ``resume``: where ``out`` holds every point trained with these settings (a sweep cut short in its
+    evaluation), restore their checkpoints and only evaluate (:func:`trained_points`; same returns
+    as the uncut sweep); where it holds none, train as without it.
 
     Args:
       demos: the demonstrations: ``None`` (the task's shipped set) or an ``.npz`` path, which the
@@ -134,7 +173,11 @@ def run_sweep(task: str, algo: str, points: list[dict], out: pathlib.Path, *, pr
     keys = jnp.stack([jax.random.PRNGKey(p["seed"]) for p in points])
     eval_keys = jnp.stack([jax.random.PRNGKey(eval_seed(p["seed"])) for p in points])
     device = str(jax.devices()[0].device_kind)
-    log(f"{len(points)} run{'s' if len(points) != 1 else ''} of {task} {algo}: training in one compiled call ...")
+    restore = resume and trained_points(out, points, config=cfg.to_dict(), hparams=[h.to_dict() for h in hps],
+                                        preset=preset, demos=demos_ref)
+    runs = f"{len(points)} run{'s' if len(points) != 1 else ''} of {task} {algo}"
+    log(f"{runs}: trained before ({out}); restoring and evaluating in one compiled call ..." if restore
+        else f"{runs}: training in one compiled call ...")
     t0 = time.time()
 
     def save_points(states, metrics):  # between the two programs: each point's folder and checkpoint
@@ -145,8 +188,14 @@ def run_sweep(task: str, algo: str, points: list[dict], out: pathlib.Path, *, pr
         log(f"{len(points)} runs trained in {time.time() - t0:.0f}s; checkpoints saved; evaluating ...")
 
     progress = None if quiet else CellProgress("sweep", len(points), cfg.n_mpc, log)
-    returns, metrics = train_then_evaluate(models, (True, True), progress, keys, eval_keys, hp, physics, data,
-                                           on_trained=save_points)
+    if restore:
+        states, metrics, _ = load_trained([out / _name(p) for p in points], models, hps[0], data)
+        with listening(progress):
+            returns = jax.block_until_ready(
+                compiled_eval_grid(models, (True, True), progress is not None)(eval_keys, states, hp, physics))
+    else:
+        returns, metrics = train_then_evaluate(models, (True, True), progress, keys, eval_keys, hp, physics, data,
+                                               on_trained=save_points)
     returns = np.asarray(returns, np.float64)
     wall = time.time() - t0
     demo = float(data.demo_return)
@@ -164,7 +213,7 @@ def run_sweep(task: str, algo: str, points: list[dict], out: pathlib.Path, *, pr
     settings = dict(sorted((overrides or {}).items()))
     point_means = _point_means(records)
     (out / "summary.json").write_text(json.dumps(dict(task=task, algo=algo, preset=preset, settings=settings,
-                                                      wall_s=wall, device=device,
+                                                      wall_s=wall, device=device, trained_before=bool(restore),
                                                       date=date, runs=records, points=point_means), indent=1))
     (out / "summary.md").write_text(_summary_md(task, algo, preset, settings, wall, records, point_means))
     log(f"{len(points)} runs done in {wall:.0f}s")

@@ -9,6 +9,7 @@ import pytest
 
 from ganmpc_jax import cli, config as config_lib, demos, envs, sweep
 from ganmpc_jax.agent import make_models
+from ganmpc_jax.errors import RunError
 from ganmpc_jax.evaluate import eval_seed
 from ganmpc_jax.train import compiled_grid, demo_data
 
@@ -56,6 +57,24 @@ def test_sweep_points_equal_runs_made_one_at_a_time(tmp_path):
     summary = json.loads((tmp_path / "s" / "summary.json").read_text())
     assert len(summary["runs"]) == 4 and "| pole_mass3_lr_bc0.01_s0 |" in (tmp_path / "s" / "summary.md").read_text()
     assert summary["settings"]["eval_len"] == 10 and len(summary["points"]) == 4  # one seed per point
+    # Cut short in its evaluation (no summary yet): --resume restores the points and only evaluates,
+    # to the same returns; a point trained with other settings, or a sweep half saved, is refused.
+    (tmp_path / "s" / "summary.json").unlink()
+    trained_at = (folder / "trained.json").stat().st_mtime_ns
+    logs = []
+    again = sweep.run_sweep("cartpole", "bc", pts, tmp_path / "s", preset="smoke", overrides=TINY, demos=demo_file,
+                            log=logs.append, quiet=False, resume=True)
+    assert "trained before" in logs[0] and not any("sweep: iteration" in s for s in logs)
+    assert (folder / "trained.json").stat().st_mtime_ns == trained_at
+    np.testing.assert_allclose([r["returns"] for r in again], [r["returns"] for r in recs], rtol=1e-5, atol=1e-5)
+    assert json.loads((tmp_path / "s" / "summary.json").read_text())["trained_before"] is True
+    with pytest.raises(RunError, match=f"{recs[0]['name']}: trained with other settings.*config differ"):
+        sweep.run_sweep("cartpole", "bc", pts, tmp_path / "s", preset="smoke", overrides=dict(TINY, bc_epochs=3),
+                        demos=demo_file, resume=True)
+    (tmp_path / "s" / recs[0]["name"] / "trained.json").unlink()
+    with pytest.raises(RunError, match=f"\\['{recs[0]['name']}'\\] are not trained"):
+        sweep.run_sweep("cartpole", "bc", pts, tmp_path / "s", preset="smoke", overrides=TINY, demos=demo_file,
+                        resume=True)
 
 
 def test_summary_names_fixed_settings_and_averages_each_points_seeds():
@@ -96,5 +115,12 @@ def test_sweep_never_overwrites_the_trained_points_of_one_cut_short(capsys, tmp_
     kept.write_text("{}")
     assert cli.main(["sweep", "--task", "pendulum", "--pole-mass", "2", "--out", str(tmp_path / "w")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "already holds a sweep" in err[0], err
+    assert len(err) == 1 and "points of a sweep cut short" in err[0] and "--resume" in err[0], err
+    (kept.parent / "trained.json").write_text("{}")  # a point that says it is trained, with a config of nothing
+    assert cli.main(["sweep", "--task", "pendulum", "--pole-mass", "2", "--out", str(tmp_path / "w"), "--resume"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "trained with other settings" in err[0], err
+    (tmp_path / "w" / "summary.json").write_text("{}")
+    assert cli.main(["sweep", "--task", "pendulum", "--pole-mass", "2", "--out", str(tmp_path / "w"), "--resume"]) == 2
+    assert "already holds a finished sweep" in capsys.readouterr().err
     assert kept.read_text() == "{}"
