@@ -464,7 +464,7 @@ def reproduce(task: str, *, algos, seeds: int, out: pathlib.Path, preset: str = 
             continue
         stale = resume and any(_same_cell(r, cell, seeds, preset, over) for r in records)
         why = " (recorded with other settings: rerun)" if stale else ""
-        log(f"[{i + 1}/{len(todo)}] {cell.label} {cell.algo}: {seeds} seed(s) in one compiled call{why} ...")
+        log(f"[{i + 1}/{len(todo)}] {cell.label} {cell.algo}: {seeds} seed(s){why} ...")
         rec = run_cell(cell, seeds=seeds, preset=preset, overrides=overrides, demos=demos,
                        log=log, progress=not quiet, runs_dir=out / "runs" / task, demos_ref=demos_ref,
                        eval_together=eval_together)
