@@ -209,7 +209,11 @@ def _parser() -> argparse.ArgumentParser:
                    "eval_episodes=10,n_mpc=5,dyn_hidden=64/64 (these change the compiled program, so they cannot vary)")
     w.add_argument("--resume", action="store_true", help="continue the sweep in --out that was cut short after "
                    "training (same command plus --resume): its points' checkpoints are restored and evaluated, not "
-                   "trained again; refused if they were trained with other settings")
+                   "trained again, and those evaluated keep their eval.json; refused if they were trained with "
+                   "other settings")
+    w.add_argument("--eval-together", type=_eval_together, metavar="N|all",
+                   help="grid points per evaluation call, each call's points saved as it ends (default: 1 on a CPU, "
+                        "where it is as fast as all and a cut-short evaluation loses at most one point; all on a GPU)")
 
     v = sub.add_parser("render", help="an MP4 of a run's policy beside a demonstration (needs ganmpc-jax[render])")
     v.add_argument("run_dir", type=pathlib.Path)
@@ -542,7 +546,8 @@ def _eval_together(text: str) -> int | str:
 
 
 def _together(value: int | str | None, seeds: int) -> int | None:
-    """``--eval-together``'s value as :func:`ganmpc_jax.reproduce.run_cell` takes it."""
+    """``--eval-together``'s value as :func:`ganmpc_jax.reproduce.run_cell` and
+    :func:`ganmpc_jax.sweep.run_sweep` take it (``seeds``: how many a call could hold at most)."""
     return seeds if value == "all" else value
 
 
@@ -667,7 +672,7 @@ def cmd_sweep(args) -> int:
     t0 = time.time()
     log = lambda s: print(f"[{time.time() - t0:7.1f}s] {s}", file=sys.stderr, flush=True)  # noqa: E731
     sweep.run_sweep(args.task, args.algo, points, args.out, preset=args.preset, overrides=overrides, log=log,
-                    quiet=args.quiet, resume=args.resume)
+                    quiet=args.quiet, resume=args.resume, eval_together=_together(args.eval_together, len(points)))
     print((args.out / "summary.md").read_text())
     return 0
 

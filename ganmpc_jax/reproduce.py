@@ -137,27 +137,9 @@ class CellProgress:
 
 def run_grid(models, batched: tuple[bool, bool], progress: CellProgress | None, *args):
     """``compiled_grid(models, batched)(*args)``; with a ``progress`` listener, the program built
-    with progress events, run until done while it listens (cells and sweeps share this)."""
+    with progress events, run until done while it listens (cells share this)."""
     with listening(progress):  # blocks so that every event arrives while it listens
         return jax.block_until_ready(compiled_grid(models, batched, progress is not None)(*args))
-
-
-def train_then_evaluate(models, batched: tuple[bool, bool], progress: CellProgress | None, train_keys, eval_keys,
-                        hparams, physics, data, on_trained: Callable[[Any, dict], None] | None = None):
-    """:func:`run_grid`'s runs as two programs, training (:func:`compiled_train_grid`) and then
-    evaluation (:func:`compiled_eval_grid`), with ``on_trained(states, metrics)`` called in between
-    (sweeps save each point's checkpoint there, so a sweep cut short in its evaluation keeps what it
-    trained). Returns ``(returns (G, E), metrics)`` as :func:`run_grid` does."""
-    def both():
-        states, metrics = jax.block_until_ready(
-            compiled_train_grid(models, batched, progress is not None)(train_keys, hparams, physics, data))
-        if on_trained is not None:
-            on_trained(states, metrics)
-        returns = compiled_eval_grid(models, batched, progress is not None)(eval_keys, states, hparams, physics)
-        return jax.block_until_ready(returns), metrics
-
-    with listening(progress):
-        return both()
 
 
 def run_cell(cell: Cell, *, seeds: int, preset: str = "paper", overrides: dict | None = None,

@@ -6,9 +6,11 @@ sweep; sweep them with separate commands. Every grid point gets a run folder, la
 run's (:mod:`ganmpc_jax.runs`): ``config.json`` (its resolved settings), ``metrics.json`` (each
 metric per iteration), ``checkpoints/<n_mpc>/`` (the trained state, orbax) and ``eval.json``, so
 ``ganmpc-jax eval`` / ``render`` and :func:`ganmpc_jax.load_policy` take it. Training and evaluation
-are two compiled programs and the checkpoints are written between them: a sweep stopped during its
-evaluation keeps every trained point, and ``resume=True`` (``ganmpc-jax sweep --resume``) restores
-them and evaluates them without training again. ``summary.json`` / ``summary.md`` list them all.
+are two compiled programs and the checkpoints are written between them; the evaluation goes a
+point a call on a CPU (all at once on an accelerator), each point's ``eval.json`` saved as its call
+ends. A sweep stopped during its evaluation keeps every trained point and every point evaluated,
+and ``resume=True`` (``ganmpc-jax sweep --resume``) restores them and evaluates the rest without
+training again. ``summary.json`` / ``summary.md`` list them all.
 
     >>> points = grid({"pole_mass": [1.0, 3.0]}, {"lr": [1e-4, 1e-3]}, seeds=2)   # 8 runs
 """
@@ -29,9 +31,9 @@ from ganmpc_jax import config as config_lib, demos as demos_lib, envs
 from ganmpc_jax.agent import make_models
 from ganmpc_jax.evaluate import eval_seed, relative_reward
 from ganmpc_jax.errors import RunError
-from ganmpc_jax.reproduce import CellProgress, _what_it_computes, train_then_evaluate
+from ganmpc_jax.reproduce import CellProgress, _what_it_computes, default_eval_together
 from ganmpc_jax.runs import IN_MEMORY, load_trained, save_trained
-from ganmpc_jax.train import compiled_eval_grid, demo_data, listening
+from ganmpc_jax.train import compiled_eval_grid, compiled_train_grid, demo_data, listening
 
 __all__ = ["IN_MEMORY", "grid", "point_hparams", "run_sweep", "trained_points"]
 
@@ -105,6 +107,34 @@ def _summary_md(task, algo, preset, settings, wall, records, point_means) -> str
     return "\n".join(lines) + "\n"
 
 
+_RECORD = ("name", "physics", "hparams", "seed", "mean", "std", "relative_reward", "relative_std", "returns",
+           "demonstrator_return")  # a point's record in summary.json and the return value; eval.json adds more
+
+
+def _saved_eval(folder: pathlib.Path, point: dict, cfg, log) -> dict | None:
+    """A restored point's ``eval.json``, or ``None`` where there is none or it is not this sweep's
+    evaluation of the point (its checkpoint, evaluation key, episodes and length; finite returns);
+    a corrupt or partial file is said in ``log`` and the point evaluated again."""
+    path = folder / "eval.json"
+    if not path.is_file():
+        return None
+    try:
+        rec = json.loads(path.read_text())
+        returns = np.asarray(rec["returns"], np.float64)
+        ok = (rec["checkpoint"] == cfg.n_mpc and rec["eval_seed"] == eval_seed(point["seed"])
+              and rec["episodes"] == cfg.eval_episodes and rec["length"] == cfg.eval_len
+              and returns.shape == (cfg.eval_episodes,) and bool(np.all(np.isfinite(returns)))
+              and all(k in rec for k in _RECORD))
+    except (json.JSONDecodeError, KeyError, TypeError, ValueError) as e:
+        ok, why = False, f"unreadable ({e})"
+    else:
+        why = "not this sweep's evaluation (checkpoint, key, episodes or length differ)"
+    if not ok:
+        log(f"{path}: {why}; evaluated again")
+        return None
+    return rec
+
+
 def trained_points(out: pathlib.Path, points: list[dict], *, config: dict, hparams: list[dict], preset: str,
                    demos: str | None) -> bool:
     """Whether ``out`` holds every point of this sweep trained (each folder's ``trained.json``, which
@@ -139,15 +169,21 @@ def trained_points(out: pathlib.Path, points: list[dict], *, config: dict, hpara
 
 def run_sweep(task: str, algo: str, points: list[dict], out: pathlib.Path, *, preset: str = "paper",
               overrides: dict | None = None, demos=None, log=lambda s: None, quiet: bool = True,
-              resume: bool = False) -> list[dict]:
+              resume: bool = False, eval_together: int | None = None) -> list[dict]:
     """Trains every grid point in one compiled, vmapped call, saves each point's run folder and
-    checkpoint, then evaluates them all in a second call. Unless ``quiet``, ``log`` also gets a line
-    per training iteration and evaluation tenth (means over the grid points;
+    checkpoint, then evaluates them, ``eval_together`` points a call, each call's points saving
+    their ``eval.json`` as it ends. Unless ``quiet``, ``log`` also gets a line per training
+    iteration and evaluation tenth (means over the points of the call;
     :class:`ganmpc_jax.reproduce.CellProgress`).
 
     ``resume``: where ``out`` holds every point trained with these settings (a sweep cut short in its
-    evaluation), restore their checkpoints and only evaluate (:func:`trained_points`; same returns
-    as the uncut sweep); where it holds none, train as without it.
+    evaluation), restore their checkpoints, keep the evaluations saved (a point's ``eval.json`` with
+    this sweep's checkpoint, key, episodes and length) and evaluate the rest (:func:`trained_points`;
+    same returns as the uncut sweep); where it holds none, train as without it.
+
+    ``eval_together``: points per evaluation call; ``None``:
+    :func:`ganmpc_jax.reproduce.default_eval_together` (one on a CPU, where it is as fast and a
+    cut-short evaluation loses at most one point; all on an accelerator).
 
     Args:
       demos: the demonstrations: ``None`` (the task's shipped set) or an ``.npz`` path, which the
@@ -176,7 +212,7 @@ def run_sweep(task: str, algo: str, points: list[dict], out: pathlib.Path, *, pr
     restore = resume and trained_points(out, points, config=cfg.to_dict(), hparams=[h.to_dict() for h in hps],
                                         preset=preset, demos=demos_ref)
     runs = f"{len(points)} run{'s' if len(points) != 1 else ''} of {task} {algo}"
-    log(f"{runs}: trained before ({out}); restoring and evaluating in one compiled call ..." if restore
+    log(f"{runs}: trained before ({out}); restoring them ..." if restore
         else f"{runs}: training in one compiled call ...")
     t0 = time.time()
 
@@ -190,30 +226,57 @@ def run_sweep(task: str, algo: str, points: list[dict], out: pathlib.Path, *, pr
     progress = None if quiet else CellProgress("sweep", len(points), cfg.n_mpc, log)
     if restore:
         states, metrics, _ = load_trained([out / _name(p) for p in points], models, hps[0], data)
-        with listening(progress):
-            returns = jax.block_until_ready(
-                compiled_eval_grid(models, (True, True), progress is not None)(eval_keys, states, hp, physics))
     else:
-        returns, metrics = train_then_evaluate(models, (True, True), progress, keys, eval_keys, hp, physics, data,
-                                               on_trained=save_points)
-    returns = np.asarray(returns, np.float64)
-    wall = time.time() - t0
+        with listening(progress):
+            states, metrics = jax.block_until_ready(
+                compiled_train_grid(models, (True, True), progress is not None)(keys, hp, physics, data))
+        save_points(states, metrics)
+
     demo = float(data.demo_return)
+    # Saved evaluations count only for points restored, not for points this process trained afresh.
+    done = {} if not restore else {i: r for i, p in enumerate(points) if (r := _saved_eval(out / _name(p), p, cfg, log))}
+    todo = [i for i in range(len(points)) if i not in done]
+    if done:
+        log(f"{len(done)} point(s) evaluated before (their eval.json); evaluating {len(todo)}")
+    together = default_eval_together(len(todo)) if eval_together is None else eval_together
+    if together < 1:
+        raise ValueError(f"eval_together must be >= 1 or None, got {eval_together}")
+    run = compiled_eval_grid(models, (True, True), progress is not None)
+    for c in range(0, len(todo), together):
+        chunk = todo[c:c + together]
+        t_eval = time.time()
+        if progress is not None:
+            progress.seeds = len(chunk)  # the evaluation's events come once per point evaluated
+            progress.name = "sweep" if len(chunk) == len(todo) else f"sweep {', '.join(_name(points[i]) for i in chunk)}"
+        pick = np.asarray(chunk)
+        take = lambda tree: jax.tree.map(lambda x: x[pick], tree)  # noqa: E731
+        with listening(progress):
+            fresh = np.asarray(jax.block_until_ready(run(eval_keys[pick], take(states), take(hp), take(physics))),
+                               np.float64)
+        share = (time.time() - t_eval) / len(chunk)
+        date = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+        for j, i in enumerate(chunk):
+            p = points[i]
+            rel, rel_std = relative_reward(fresh[j], demo)
+            rec = dict(name=_name(p), physics=p["physics"], hparams=p["hparams"], seed=p["seed"],
+                       mean=float(fresh[j].mean()), std=float(fresh[j].std()), relative_reward=rel,
+                       relative_std=rel_std, returns=fresh[j].tolist(), demonstrator_return=demo)
+            (out / rec["name"] / "eval.json").write_text(json.dumps(dict(
+                rec, date=date, eval_wall_s=share, points_together=len(chunk), checkpoint=cfg.n_mpc,
+                eval_seed=eval_seed(p["seed"]), episodes=cfg.eval_episodes, length=cfg.eval_len),
+                indent=1, sort_keys=True))
+            done[i] = rec
+        if len(chunk) < len(todo):
+            log(f"{', '.join(_name(points[i]) for i in chunk)} evaluated in {time.time() - t_eval:.0f}s; saved")
+    records = [{k: done[i][k] for k in _RECORD} for i in range(len(points))]
+    wall = time.time() - t0
     date = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
-    records = []
-    for i, p in enumerate(points):
-        rel, rel_std = relative_reward(returns[i], demo)
-        rec = dict(name=_name(p), physics=p["physics"], hparams=p["hparams"], seed=p["seed"],
-                   mean=float(returns[i].mean()), std=float(returns[i].std()), relative_reward=rel,
-                   relative_std=rel_std, returns=returns[i].tolist(), demonstrator_return=demo)
-        (out / rec["name"] / "eval.json").write_text(json.dumps(dict(
-            rec, date=date, sweep_wall_s=wall, checkpoint=cfg.n_mpc, eval_seed=eval_seed(p["seed"]),
-            episodes=cfg.eval_episodes, length=cfg.eval_len), indent=1, sort_keys=True))
-        records.append(rec)
     settings = dict(sorted((overrides or {}).items()))
     point_means = _point_means(records)
     (out / "summary.json").write_text(json.dumps(dict(task=task, algo=algo, preset=preset, settings=settings,
                                                       wall_s=wall, device=device, trained_before=bool(restore),
+                                                      evaluated_before=sorted(_name(points[i]) for i in done
+                                                                              if i not in todo),
                                                       date=date, runs=records, points=point_means), indent=1))
     (out / "summary.md").write_text(_summary_md(task, algo, preset, settings, wall, records, point_means))
     log(f"{len(points)} runs done in {wall:.0f}s")

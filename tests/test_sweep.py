@@ -33,8 +33,11 @@ def test_sweep_points_equal_runs_made_one_at_a_time(tmp_path):
     logs = []  # with progress lines (host callbacks), compared below with a run without them
     recs = sweep.run_sweep("cartpole", "bc", pts, tmp_path / "s", preset="smoke", overrides=TINY, demos=demo_file,
                            log=logs.append, quiet=False)
-    assert sum("sweep: iteration 1/" in s for s in logs) == 1 and sum("sweep: evaluation" in s for s in logs) == 10
-    assert sum("checkpoints saved" in s for s in logs) == 1  # between training and evaluation
+    assert sum("sweep: iteration 1/" in s for s in logs) == 1 and sum("checkpoints saved" in s for s in logs) == 1
+    # On a CPU a point a call, each saved as its call ends: ten progress lines and one "saved" line each.
+    names = [sweep._name(p) for p in pts]
+    for n in names:
+        assert sum(f"sweep {n}: evaluation" in s for s in logs) == 10 and sum(f"{n} evaluated in" in s for s in logs) == 1
     assert len(recs) == 4 and len({r["name"] for r in recs}) == 4
     assert len({round(r["mean"], 6) for r in recs}) > 1  # the grid points really differ
     # One point again, alone (unbatched hyperparameters and physics): the same returns.
@@ -59,15 +62,25 @@ def test_sweep_points_equal_runs_made_one_at_a_time(tmp_path):
     assert summary["settings"]["eval_len"] == 10 and len(summary["points"]) == 4  # one seed per point
     # Cut short in its evaluation (no summary yet): --resume restores the points and only evaluates,
     # to the same returns; a point trained with other settings, or a sweep half saved, is refused.
+    # The points evaluated keep their eval.json; one never evaluated and one whose file is corrupt are
+    # evaluated (a point a call, the program of the first evaluation).
     (tmp_path / "s" / "summary.json").unlink()
     trained_at = (folder / "trained.json").stat().st_mtime_ns
+    (tmp_path / "s" / names[1] / "eval.json").unlink()
+    (tmp_path / "s" / names[2] / "eval.json").write_text("{")
+    kept_at = (tmp_path / "s" / names[0] / "eval.json").stat().st_mtime_ns
     logs = []
     again = sweep.run_sweep("cartpole", "bc", pts, tmp_path / "s", preset="smoke", overrides=TINY, demos=demo_file,
                             log=logs.append, quiet=False, resume=True)
     assert "trained before" in logs[0] and not any("sweep: iteration" in s for s in logs)
+    assert sum("unreadable" in s and names[2] in s for s in logs) == 1
+    assert any("2 point(s) evaluated before" in s and "evaluating 2" in s for s in logs), logs
+    assert [n for n in names if any(f"{n} evaluated in" in s for s in logs)] == names[1:3]
     assert (folder / "trained.json").stat().st_mtime_ns == trained_at
+    assert (tmp_path / "s" / names[0] / "eval.json").stat().st_mtime_ns == kept_at
     np.testing.assert_allclose([r["returns"] for r in again], [r["returns"] for r in recs], rtol=1e-5, atol=1e-5)
-    assert json.loads((tmp_path / "s" / "summary.json").read_text())["trained_before"] is True
+    summary = json.loads((tmp_path / "s" / "summary.json").read_text())
+    assert summary["trained_before"] is True and summary["evaluated_before"] == sorted([names[0], names[3]])
     with pytest.raises(RunError, match=f"{recs[0]['name']}: trained with other settings.*config differ"):
         sweep.run_sweep("cartpole", "bc", pts, tmp_path / "s", preset="smoke", overrides=dict(TINY, bc_epochs=3),
                         demos=demo_file, resume=True)
@@ -100,6 +113,7 @@ def test_summary_names_fixed_settings_and_averages_each_points_seeds():
     (["sweep", "--task", "pendulum", "--torso-mass", "2"], "does not apply"),
     (["sweep", "--task", "pendulum", "--set", "lr=3"], "--set"),
     (["sweep", "--task", "pendulum", "--polyak", "1.5"], "polyak"),
+    (["sweep", "--task", "pendulum", "--eval-together", "0"], "--eval-together: '0': a whole number >= 1 or all"),
 ])
 def test_sweep_bad_input_is_one_line(argv, needle, capsys, tmp_path):
     assert cli.main(argv + ["--out", str(tmp_path / "w")]) == 2
