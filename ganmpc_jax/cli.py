@@ -129,7 +129,7 @@ def _parser() -> argparse.ArgumentParser:
 
     def ours(key):  # a task's measured choice that replaces the library default
         got = [(f"{task} {v:g}" if isinstance(v, (int, float)) else f"{task} {v}")
-               + (" at the demonstrator's body (per body: configs/<task>.json, ours.by_physics)"
+               + (" at some bodies (per body: configs/<task>.json, ours.by_physics)"
                   if key in by_body[task] else "")
                for task, s in per_task.items() if (v := s.get(key)) is not None and not isinstance(v, (list, bool))]
         return f"; ours: {', '.join(got)}" if got else ""

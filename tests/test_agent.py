@@ -133,8 +133,9 @@ def test_settings_layer_paper_then_ours_then_preset():
     assert cfg.n_dyn == 20  # cartpole's own dynamics epochs (session 17); the paper's 2 below
     cfg, hp = config_lib.resolve("cheetah", "gan-mpc", "paper")  # ours: the MPC held to its BC plan (session 26)
     assert (cfg.stage_cost, cfg.action_ref, hp.action_weight, cfg.n_dyn) == ("track", "guess", pytest.approx(300.0), 5)
-    # ... at the demonstrator's body only; every other body keeps the library's 0.3 (session 27).
-    for physics, weight in (({"torso_mass": 1.0}, 300.0), ({"torso_mass": 2.0}, 0.3),
+    # ... at the demonstrator's body and torso x1.25 only; every other body keeps the library's 0.3
+    # (sessions 27, 29).
+    for physics, weight in (({"torso_mass": 1.0}, 300.0), ({"torso_mass": 1.25}, 300.0), ({"torso_mass": 2.0}, 0.3),
                             ({"broken_ankle": "front"}, 0.3), ({"torso_mass": 1.25, "broken_ankle": "back"}, 0.3)):
         c2, h2 = config_lib.resolve("cheetah", "l2-mpc-s", "paper", physics=physics)
         assert h2.action_weight == pytest.approx(weight) and c2 == dataclasses.replace(cfg, algo="l2-mpc-s"), physics
@@ -162,7 +163,8 @@ def test_per_body_settings_are_hyperparameters_only_and_reach_sweeps_and_cells(m
     assert [h.action_weight for h in sweep.point_hparams("cheetah", "gan-mpc", points, preset="paper-literal")] == (
         pytest.approx([0.01, 0.01]))  # paper-literal: none of ours
     labels = {c.label: reproduce._resolve(c, "paper", {})[1].action_weight for c in reproduce.cells("cheetah", ["gan-mpc"])}
-    assert labels.pop("M1 F1 B1") == pytest.approx(300.0) and len(labels) == 11
+    assert labels.pop("M1 F1 B1") == pytest.approx(300.0) and labels.pop("M1.25 F1 B1") == pytest.approx(300.0)
+    assert len(labels) == 10
     assert all(w == pytest.approx(0.3) for w in labels.values()), labels
     real = settings._task_file
 
