@@ -203,33 +203,79 @@ def run_cell(cell: Cell, *, seeds: int, preset: str = "paper", overrides: dict |
     if done and log is not None:
         log(f"  {name}: seed(s) {', '.join(map(str, sorted(done)))} evaluated before "
             f"({seed_eval_path(folders[0], cfg, 0).name} and the like); evaluating {todo or 'none'}")
-    together = default_eval_together(len(todo)) if eval_together is None else eval_together
-    if together < 1:
-        raise ValueError(f"eval_together must be >= 1 or None, got {eval_together}")
     run = compiled_eval_grid(models, (False, False), progress is not None)
-    for c in range(0, len(todo), together):
-        chunk = todo[c:c + together]
-        t_eval = time.time()
-        if progress is not None:
-            progress.seeds = len(chunk)  # the evaluation's events come once per seed evaluated
-            progress.name = name if len(chunk) == len(todo) else f"{name} seed(s) {', '.join(map(str, chunk))}"
-        pick = np.asarray(chunk)
-        with listening(progress):
-            fresh = np.asarray(jax.block_until_ready(run(eval_keys[pick], jax.tree.map(lambda x: x[pick], states),
-                                                         hp, physics)))
-        share = (time.time() - t_eval) / len(chunk)
-        for i, k in enumerate(chunk):
-            done[k] = write_seed_eval(folders[k], cfg, k, fresh[i], float(data.demo_return), wall_s=share,
-                                      seeds_together=len(chunk))
-        if log is not None and len(chunk) < len(todo):
-            log(f"  {name}: seed(s) {', '.join(map(str, chunk))} evaluated in {time.time() - t_eval:.0f}s; saved")
-    if progress is not None:
-        progress.name = name
+    done.update(evaluate_in_calls(
+        todo, eval_together, lambda pick: run(eval_keys[pick], jax.tree.map(lambda x: x[pick], states), hp, physics),
+        lambda k, returns, wall_s, together: write_seed_eval(folders[k], cfg, k, returns, float(data.demo_return),
+                                                             wall_s=wall_s, seeds_together=together),
+        progress=progress, name=name, label=lambda chunk: f"seed(s) {', '.join(map(str, chunk))}",
+        log=None if log is None else (lambda s: log(f"  {name}: {s}"))))
     returns = np.stack([np.asarray(done[k]["returns"], np.float64) for k in range(seeds)])
     evaluated_before = [{key: done[k].get(key) for key in ("wall_s", "device", "date", "seeds_together")}
                         for k in range(seeds) if k not in todo]
     return cell_record(cell, cfg, hp, returns, metrics, float(data.demo_return), time.time() - t0, preset=preset,
                        overrides=overrides, trained_before=trained_before, evaluated_before=evaluated_before or None)
+
+
+def evaluate_in_calls(todo: list[int], together: int | None, evaluate: Callable, save: Callable, *,
+                      progress: CellProgress | None = None, name: str = "", label: Callable = str,
+                      log: Callable[[str], None] | None = None) -> dict[int, dict]:
+    """Evaluates the items (seeds of a cell, points of a sweep) ``todo``, ``together`` a call
+    (``None``: :func:`default_eval_together`), and saves each call's items as it ends, so that a
+    run cut short keeps those done; returns ``{item: save's record}``.
+
+    ``evaluate(pick)``: the returns ``(len(pick), episodes)`` of the items ``pick`` (an index
+    array), run while ``progress`` listens, its name ``name``, or ``name label(chunk)`` where a
+    call takes some of the items only; ``save(item, returns, wall_s, together)``: saves one item's
+    evaluation (``wall_s``: its share of a call of ``together`` items) and returns its record;
+    ``log`` gets ``label(chunk) evaluated in ...`` after each call where there are several.
+
+    Raises:
+      ValueError: ``together`` below 1."""
+    together = default_eval_together(len(todo)) if together is None else together
+    if together < 1:
+        raise ValueError(f"eval_together must be >= 1 or None, got {together}")
+    done = {}
+    for c in range(0, len(todo), together):
+        chunk = todo[c:c + together]
+        t_eval = time.time()
+        if progress is not None:
+            progress.seeds = len(chunk)  # the evaluation's events come once per item evaluated
+            progress.name = name if len(chunk) == len(todo) else f"{name} {label(chunk)}"
+        with listening(progress):
+            fresh = np.asarray(jax.block_until_ready(evaluate(np.asarray(chunk))), np.float64)
+        share = (time.time() - t_eval) / len(chunk)
+        for i, k in enumerate(chunk):
+            done[k] = save(k, fresh[i], share, len(chunk))
+        if log is not None and len(chunk) < len(todo):
+            log(f"{label(chunk)} evaluated in {time.time() - t_eval:.0f}s; saved")
+    if progress is not None:
+        progress.name = name
+    return done
+
+
+def saved_eval(path: pathlib.Path, expect: dict, episodes: int, what: str, *, fields: tuple = (),
+               log: Callable[[str], None] | None = None) -> dict | None:
+    """The evaluation record saved at ``path`` where it is the one asked for: ``expect``'s fields
+    with their values, ``fields`` present, and ``episodes`` finite returns; ``None`` where there is
+    no file, or where it is corrupt, partial or another evaluation (said in ``log``, naming the
+    file: ``what`` says which fields differ, and the caller evaluates again)."""
+    if not path.is_file():
+        return None
+    try:
+        rec = json.loads(path.read_text())
+        returns = np.asarray(rec["returns"], np.float64)
+        ok = (all(rec[k] == v for k, v in expect.items()) and returns.shape == (episodes,)
+              and bool(np.all(np.isfinite(returns))) and all(k in rec for k in fields))
+    except (json.JSONDecodeError, KeyError, TypeError, ValueError) as e:
+        ok, why = False, f"unreadable ({e})"
+    else:
+        why = what
+    if not ok:
+        if log is not None:
+            log(f"{path}: {why}; evaluated again")
+        return None
+    return rec
 
 
 def default_eval_together(seeds: int) -> int:
@@ -260,23 +306,9 @@ def read_seed_eval(folder: pathlib.Path, cfg, seed: int, log: Callable[[str], No
     """Seed ``seed``'s saved evaluation, or ``None`` where there is none or it does not hold
     ``eval_episodes`` finite returns of ``eval_len`` steps with the seed's evaluation key (a
     corrupt or partial file is said in ``log`` and evaluated again)."""
-    path = seed_eval_path(folder, cfg, seed)
-    if not path.is_file():
-        return None
-    try:
-        rec = json.loads(path.read_text())
-        returns = np.asarray(rec["returns"], np.float64)
-        ok = (rec["seed"] == eval_seed(seed) and rec["length"] == cfg.eval_len
-              and returns.shape == (cfg.eval_episodes,) and np.all(np.isfinite(returns)))
-    except (json.JSONDecodeError, KeyError, TypeError, ValueError) as e:
-        ok, why = False, f"unreadable ({e})"
-    else:
-        why = "not this cell's evaluation (seed, length or episodes differ)"
-    if not ok:
-        if log is not None:
-            log(f"  {path}: {why}; evaluated again")
-        return None
-    return rec
+    return saved_eval(seed_eval_path(folder, cfg, seed), dict(seed=eval_seed(seed), length=cfg.eval_len),
+                      cfg.eval_episodes, "not this cell's evaluation (seed, length or episodes differ)",
+                      log=None if log is None else (lambda s: log(f"  {s}")))
 
 
 def cell_record(cell: Cell, cfg, hp, returns, metrics: dict, demo_return: float, wall_s: float, *,

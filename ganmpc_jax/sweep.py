@@ -31,7 +31,7 @@ from ganmpc_jax import config as config_lib, demos as demos_lib, envs
 from ganmpc_jax.agent import make_models
 from ganmpc_jax.evaluate import eval_seed, relative_reward
 from ganmpc_jax.errors import RunError
-from ganmpc_jax.reproduce import CellProgress, _what_it_computes, default_eval_together
+from ganmpc_jax.reproduce import CellProgress, _what_it_computes, evaluate_in_calls, saved_eval
 from ganmpc_jax.runs import IN_MEMORY, load_trained, save_trained
 from ganmpc_jax.train import compiled_eval_grid, compiled_train_grid, demo_data, listening
 
@@ -115,24 +115,10 @@ def _saved_eval(folder: pathlib.Path, point: dict, cfg, log) -> dict | None:
     """A restored point's ``eval.json``, or ``None`` where there is none or it is not this sweep's
     evaluation of the point (its checkpoint, evaluation key, episodes and length; finite returns);
     a corrupt or partial file is said in ``log`` and the point evaluated again."""
-    path = folder / "eval.json"
-    if not path.is_file():
-        return None
-    try:
-        rec = json.loads(path.read_text())
-        returns = np.asarray(rec["returns"], np.float64)
-        ok = (rec["checkpoint"] == cfg.n_mpc and rec["eval_seed"] == eval_seed(point["seed"])
-              and rec["episodes"] == cfg.eval_episodes and rec["length"] == cfg.eval_len
-              and returns.shape == (cfg.eval_episodes,) and bool(np.all(np.isfinite(returns)))
-              and all(k in rec for k in _RECORD))
-    except (json.JSONDecodeError, KeyError, TypeError, ValueError) as e:
-        ok, why = False, f"unreadable ({e})"
-    else:
-        why = "not this sweep's evaluation (checkpoint, key, episodes or length differ)"
-    if not ok:
-        log(f"{path}: {why}; evaluated again")
-        return None
-    return rec
+    return saved_eval(folder / "eval.json", dict(checkpoint=cfg.n_mpc, eval_seed=eval_seed(point["seed"]),
+                                                  episodes=cfg.eval_episodes, length=cfg.eval_len),
+                      cfg.eval_episodes, "not this sweep's evaluation (checkpoint, key, episodes or length differ)",
+                      fields=_RECORD, log=log)
 
 
 def trained_points(out: pathlib.Path, points: list[dict], *, config: dict, hparams: list[dict], preset: str,
@@ -238,36 +224,26 @@ def run_sweep(task: str, algo: str, points: list[dict], out: pathlib.Path, *, pr
     todo = [i for i in range(len(points)) if i not in done]
     if done:
         log(f"{len(done)} point(s) evaluated before (their eval.json); evaluating {len(todo)}")
-    together = default_eval_together(len(todo)) if eval_together is None else eval_together
-    if together < 1:
-        raise ValueError(f"eval_together must be >= 1 or None, got {eval_together}")
     run = compiled_eval_grid(models, (True, True), progress is not None)
-    for c in range(0, len(todo), together):
-        chunk = todo[c:c + together]
-        t_eval = time.time()
-        if progress is not None:
-            progress.seeds = len(chunk)  # the evaluation's events come once per point evaluated
-            progress.name = "sweep" if len(chunk) == len(todo) else f"sweep {', '.join(_name(points[i]) for i in chunk)}"
-        pick = np.asarray(chunk)
-        take = lambda tree: jax.tree.map(lambda x: x[pick], tree)  # noqa: E731
-        with listening(progress):
-            fresh = np.asarray(jax.block_until_ready(run(eval_keys[pick], take(states), take(hp), take(physics))),
-                               np.float64)
-        share = (time.time() - t_eval) / len(chunk)
+    take = lambda tree, pick: jax.tree.map(lambda x: x[pick], tree)  # noqa: E731
+
+    def save(i, returns, wall_s, together):  # a point's eval.json, as its call ends
+        p = points[i]
+        rel, rel_std = relative_reward(returns, demo)
+        rec = dict(name=_name(p), physics=p["physics"], hparams=p["hparams"], seed=p["seed"],
+                   mean=float(returns.mean()), std=float(returns.std()), relative_reward=rel,
+                   relative_std=rel_std, returns=returns.tolist(), demonstrator_return=demo)
         date = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
-        for j, i in enumerate(chunk):
-            p = points[i]
-            rel, rel_std = relative_reward(fresh[j], demo)
-            rec = dict(name=_name(p), physics=p["physics"], hparams=p["hparams"], seed=p["seed"],
-                       mean=float(fresh[j].mean()), std=float(fresh[j].std()), relative_reward=rel,
-                       relative_std=rel_std, returns=fresh[j].tolist(), demonstrator_return=demo)
-            (out / rec["name"] / "eval.json").write_text(json.dumps(dict(
-                rec, date=date, eval_wall_s=share, points_together=len(chunk), checkpoint=cfg.n_mpc,
-                eval_seed=eval_seed(p["seed"]), episodes=cfg.eval_episodes, length=cfg.eval_len),
-                indent=1, sort_keys=True))
-            done[i] = rec
-        if len(chunk) < len(todo):
-            log(f"{', '.join(_name(points[i]) for i in chunk)} evaluated in {time.time() - t_eval:.0f}s; saved")
+        (out / rec["name"] / "eval.json").write_text(json.dumps(dict(
+            rec, date=date, eval_wall_s=wall_s, points_together=together, checkpoint=cfg.n_mpc,
+            eval_seed=eval_seed(p["seed"]), episodes=cfg.eval_episodes, length=cfg.eval_len),
+            indent=1, sort_keys=True))
+        return rec
+
+    done.update(evaluate_in_calls(
+        todo, eval_together,
+        lambda pick: run(eval_keys[pick], take(states, pick), take(hp, pick), take(physics, pick)), save,
+        progress=progress, name="sweep", label=lambda chunk: ", ".join(_name(points[i]) for i in chunk), log=log))
     records = [{k: done[i][k] for k in _RECORD} for i in range(len(points))]
     wall = time.time() - t0
     date = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
