@@ -29,7 +29,7 @@ import numpy as np
 
 from ganmpc_jax import config as config_lib, demos as demos_lib, envs
 from ganmpc_jax.agent import make_models
-from ganmpc_jax.evaluate import eval_seed, relative_reward
+from ganmpc_jax.evaluate import eval_seed, record as eval_record
 from ganmpc_jax.errors import RunError
 from ganmpc_jax.reproduce import CellProgress, _what_it_computes, evaluate_in_calls, saved_eval
 from ganmpc_jax.runs import IN_MEMORY, load_trained, save_trained
@@ -229,10 +229,10 @@ def run_sweep(task: str, algo: str, points: list[dict], out: pathlib.Path, *, pr
 
     def save(i, returns, wall_s, together):  # a point's eval.json, as its call ends
         p = points[i]
-        rel, rel_std = relative_reward(returns, demo)
+        ev = eval_record(returns, demo, seed=eval_seed(p["seed"]), length=cfg.eval_len, wall_s=wall_s)
         rec = dict(name=_name(p), physics=p["physics"], hparams=p["hparams"], seed=p["seed"],
-                   mean=float(returns.mean()), std=float(returns.std()), relative_reward=rel,
-                   relative_std=rel_std, returns=returns.tolist(), demonstrator_return=demo)
+                   **{k: ev[k] for k in ("mean", "std", "relative_reward", "relative_std", "returns",
+                                         "demonstrator_return")})  # seed: the training seed (ev's is the eval key)
         date = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
         (out / rec["name"] / "eval.json").write_text(json.dumps(dict(
             rec, date=date, eval_wall_s=wall_s, points_together=together, checkpoint=cfg.n_mpc,
