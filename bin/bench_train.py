@@ -10,6 +10,9 @@ Usage:
 Without shipped demonstrations (or --demos), a temporary demonstrator stands in: a fixed
 feedback policy recorded on the task, labelled as such in the output. Timings do not depend on
 the demonstrator's quality.
+
+Each stage is reported on stderr as it ends, and with --json the figures so far are written after
+every stage ("complete": false until the evaluation is timed), so a run cut short keeps what it measured.
 """
 
 from __future__ import annotations
@@ -30,6 +33,10 @@ def _timed(fn, *args):
     t0 = time.perf_counter()
     out = jax.block_until_ready(fn(*args))
     return out, time.perf_counter() - t0
+
+
+def _say(t_start: float, text: str) -> None:
+    print(f"[{time.perf_counter() - t_start:7.1f}s] {text}", file=sys.stderr, flush=True)
 
 
 def _value(text: str):
@@ -56,6 +63,7 @@ def main(argv=None) -> int:
                    "CLI's --compile-cache); run twice to time a second process's compile")
     p.add_argument("--json", type=pathlib.Path, help="also write the figures here")
     args = p.parse_args(argv)
+    t_start = time.perf_counter()
     if args.compile_cache:
         from ganmpc_jax.cli import use_compile_cache
 
@@ -81,6 +89,7 @@ def main(argv=None) -> int:
     else:
         from ganmpc_jax import recording
 
+        _say(t_start, f"no shipped {args.task} demonstrations: recording a temporary demonstrator")
         env = envs.make(args.task)
         arrays = recording.record(env, recording.feedback_policy(env), num_episodes=cfg.num_demos, seed=0,
                                   num_steps=max(cfg.traj_len, cfg.eval_len))
@@ -94,41 +103,52 @@ def main(argv=None) -> int:
     iters = args.iterations or cfg.n_mpc
     episodes = args.eval_episodes or cfg.eval_episodes
     t_all = time.perf_counter()
+    res = dict(task=args.task, algo=args.algo, preset=args.preset, overrides=overrides, physics=physics, demos=demo_note,
+               iterations=iters, n_mpc=cfg.n_mpc, eval_episodes=episodes, eval_len=cfg.eval_len,
+               device=str(jax.devices()[0].device_kind), platform=jax.default_backend(), jax=jax.__version__,
+               date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+               command="python bin/bench_train.py " + " ".join(argv if argv is not None else sys.argv[1:]),
+               complete=False)
 
+    def stage(text: str, **figures) -> None:
+        res.update(figures, total_s=time.perf_counter() - t_all)
+        _say(t_start, text)
+        if args.json:
+            args.json.write_text(json.dumps(res, indent=1))
+
+    _say(t_start, f"{args.task} {args.algo} ({args.preset}), {physics}, demos: {demo_note}; on {res['device']}")
     init_fn = jax.jit(lambda k, h, dd: init_state(k, models, h, dd))
     key = jax.random.PRNGKey(0)
     t0 = time.perf_counter()
     init_c = init_fn.lower(key, hp, data).compile()
     init_compile = time.perf_counter() - t0
     state, init_run = _timed(init_c, key, hp, data)
+    stage(f"initialisation: compile {init_compile:.1f} s, run {init_run:.2f} s",
+          init_compile_s=init_compile, init_run_s=init_run)
 
     step_fn = jax.jit(lambda s, h, p_, dd: train_step(s, models, h, p_, dd))
     t0 = time.perf_counter()
     step_c = step_fn.lower(state, hp, ph, data).compile()
     step_compile = time.perf_counter() - t0
+    stage(f"training iteration compiled in {step_compile:.1f} s", step_compile_s=step_compile)
     times = []
-    for _ in range(iters):
+    for i in range(iters):
         (state, metrics), dt = _timed(step_c, state, hp, ph, data)
         times.append(dt)
+        stage(f"iteration {i + 1}/{iters}: {dt:.2f} s", step_s=times, step_median_s=float(np.median(times)))
 
     eval_fn = jax.jit(lambda k, pol, p_: evaluate(k, models, pol, p_, episodes=episodes, length=cfg.eval_len))
     pol = policy_of(state, hp)
     t0 = time.perf_counter()
     eval_c = eval_fn.lower(key, pol, ph).compile()
     eval_compile = time.perf_counter() - t0
+    stage(f"evaluation ({episodes} x {cfg.eval_len}) compiled in {eval_compile:.1f} s", eval_compile_s=eval_compile)
     returns, eval_run = _timed(eval_c, key, pol, ph)
     total = time.perf_counter() - t_all
-
-    res = dict(task=args.task, algo=args.algo, preset=args.preset, overrides=overrides, physics=physics, demos=demo_note,
-               iterations=iters, n_mpc=cfg.n_mpc, eval_episodes=episodes, eval_len=cfg.eval_len,
-               init_compile_s=init_compile, init_run_s=init_run, step_compile_s=step_compile,
-               step_s=times, step_median_s=float(np.median(times)), eval_compile_s=eval_compile,
-               eval_run_s=eval_run, total_s=total,
+    res.update(eval_run_s=eval_run, total_s=total,
                total_extrapolated_s=total + (cfg.n_mpc - iters) * float(np.median(times)),
-               mean_return=float(np.mean(returns)), device=str(jax.devices()[0].device_kind),
-               platform=jax.default_backend(), jax=jax.__version__,
-               date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-               command="python bin/bench_train.py " + " ".join(argv if argv is not None else sys.argv[1:]))
+               mean_return=float(np.mean(returns)), complete=True)
+    _say(t_start, f"evaluation: {eval_run:.2f} s")
     print(f"| stage | compile (s) | run (s) |\n|---|---|---|\n"
           f"| init (pre-training) | {init_compile:.1f} | {init_run:.2f} |\n"
           f"| one iteration (median of {iters}) | {step_compile:.1f} | {res['step_median_s']:.2f} |\n"
