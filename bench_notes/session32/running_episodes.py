@@ -9,15 +9,16 @@ import pathlib
 
 import numpy as np
 
+from ganmpc_jax.reproduce import ALGOS
+
 p = argparse.ArgumentParser()
 p.add_argument("--threshold", type=float, default=600.0)
 p.add_argument("--results", default=str(pathlib.Path(__file__).resolve().parents[2] / "results" / "cheetah.json"))
 a = p.parse_args()
 rows = json.loads(pathlib.Path(a.results).read_text())
-order = {"bc": 0, "l2-mpc-sa": 1, "l2-mpc-s": 2, "gan-mpc": 3, "gan-mpc-partial": 4}
 print(f"| imitator | algo | device | mean | episodes above {a.threshold:.0f} (of seeds x 50) | relative reward of the others |")
 print("|---|---|---|---:|---:|---:|")
-for r in sorted(rows, key=lambda r: (r["label"].split()[0], r["label"], order[r["algo"]])):
+for r in sorted(rows, key=lambda r: (r["label"], ALGOS.index(r["algo"]))):
     ret = np.asarray(r["returns"])
     run = ret > a.threshold
     rest = ret[~run].mean() / r["demonstrator_return"] if (~run).any() else float("nan")
