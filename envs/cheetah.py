@@ -7,9 +7,12 @@ which divides the subtree's momentum by its mass). Initial state: the six leg jo
 their ranges, at rest, then 200 zero-control steps (see `DmControlEnv.reset`).
 
 Physics keywords: ``torso_mass`` (a multiplier of the torso body's mass and inertia) and
-``broken_ankle`` in ``{None, "front", "back"}``: that foot joint (``ffoot``/``bfoot``) loses its
-motor (actuator gear 0) and its spring (joint stiffness 0), keeping its damping; the action stays
-6-D.
+``broken_ankle`` in ``{None, "front", "back", "front_limp", "back_limp"}``. ``"front"``/``"back"``:
+that foot joint (``ffoot``/``bfoot``) loses its spring (joint stiffness 0) and keeps its motor and
+damping, the paper's ``F0``/``B0`` (a multiplier 0 of the foot's stiffness, as the authors' code
+edits it). ``"front_limp"``/``"back_limp"``: the motor goes too (actuator gear 0), so the foot only
+swings passively; a harsher imitator than the paper's (BENCHMARKS.md, "Cheetah: what a broken ankle
+is"). The action stays 6-D either way.
 """
 
 from __future__ import annotations
@@ -27,7 +30,7 @@ from ganmpc_jax.envs.rewards import tolerance
 __all__ = ["TASK"]
 
 _RUN_SPEED = 10.0
-_ANKLES = {"front": "ffoot", "back": "bfoot"}
+_ANKLES = {"front": "ffoot", "back": "bfoot", "front_limp": "ffoot", "back_limp": "bfoot"}
 
 
 def _edit(model: mujoco.MjModel, *, torso_mass: float, broken_ankle: str | None) -> None:
@@ -35,7 +38,8 @@ def _edit(model: mujoco.MjModel, *, torso_mass: float, broken_ankle: str | None)
     if broken_ankle is not None:
         name = _ANKLES[broken_ankle]
         model.jnt_stiffness[_edits.obj_id(model, mujoco.mjtObj.mjOBJ_JOINT, name)] = 0.0
-        model.actuator_gear[_edits.obj_id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, name), 0] = 0.0
+        if broken_ankle.endswith("_limp"):
+            model.actuator_gear[_edits.obj_id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, name), 0] = 0.0
 
 
 def _initial_state(key: jax.Array, m: mjx.Model) -> tuple[jax.Array, jax.Array]:
@@ -66,7 +70,7 @@ TASK = Task(
     name="cheetah",
     xml="cheetah.xml",
     edit=_edit,
-    probes=({"torso_mass": 2.0}, {"broken_ankle": "front"}, {"broken_ankle": "back"}),
+    probes=({"torso_mass": 2.0}, {"broken_ankle": "front"}, {"broken_ankle": "back_limp"}),
     observation_layout={"position": (0, 8), "velocity": (8, 17)},
     initial_state=_initial_state,
     settle_steps=200,

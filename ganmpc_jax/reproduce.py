@@ -63,13 +63,15 @@ def table_rows(task: str) -> list[dict]:
 
 
 def label(task: str, physics: dict) -> str:
-    """The paper's name of an imitator: ``P3``, ``P3 C2.5 D1.5``, ``M2 F0 B1``."""
+    """The paper's name of an imitator: ``P3``, ``P3 C2.5 D1.5``, ``M2 F0 B1`` (``Flimp``/``Blimp`` for
+    an ankle that lost its motor too, which the paper has not)."""
     if task == "pendulum":
         return f"P{physics.get('pole_mass', 1.0):g}"
     if task == "cartpole":
         return " ".join(f"{k}{physics.get(n, 1.0):g}" for k, n in (("P", "pole_mass"), ("C", "cart_mass"), ("D", "cart_size")))
     a = physics.get("broken_ankle")
-    return f"M{physics.get('torso_mass', 1.0):g} F{0 if a == 'front' else 1} B{0 if a == 'back' else 1}"
+    foot = {"front": "F0 B1", "back": "F1 B0", "front_limp": "Flimp B1", "back_limp": "F1 Blimp", None: "F1 B1"}[a]
+    return f"M{physics.get('torso_mass', 1.0):g} {foot}"
 
 
 @dataclasses.dataclass(frozen=True)

@@ -185,7 +185,7 @@ def test_flags_and_their_allowed_values_come_from_one_declaration():
     by_dest = {a.dest: a for a in train._actions}
     declared = {k for t in settings.TASKS for k in settings.physics_spec(t)}
     assert declared == {"pole_mass", "cart_mass", "cart_size", "torso_mass", "broken_ankle"} <= set(by_dest)
-    assert by_dest["broken_ankle"].choices == ["front", "back"]
+    assert by_dest["broken_ankle"].choices == ["front", "back", "front_limp", "back_limp"]
     for key, allowed in settings.CHOICES.items():
         assert by_dest[key].choices == [a for a in allowed if a is not None], key
         with pytest.raises(ValueError, match=f"{key} must be one of"):

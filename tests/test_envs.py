@@ -59,10 +59,12 @@ def dm_variant(task: str, seed: int = 0, **physics):
         model.geom_aabb[g, 3:] *= f
     elif task == "cheetah":
         scale_body("torso", physics.get("torso_mass", 1.0))
-        ankle = {"front": "ffoot", "back": "bfoot", None: None}[physics.get("broken_ankle")]
-        if ankle:
+        broken = physics.get("broken_ankle")
+        if broken:
+            ankle = {"front": "ffoot", "back": "bfoot"}[broken.removesuffix("_limp")]
             named.jnt_stiffness[ankle] = 0.0
-            named.actuator_gear[ankle, 0] = 0.0
+            if broken.endswith("_limp"):
+                named.actuator_gear[ankle, 0] = 0.0
     mujoco.mj_setConst(model, env.physics.data.ptr)
     env.reset()
     return env
@@ -183,7 +185,7 @@ def test_physics_params_match_dm_control_edit():
     cases = {
         "pendulum": [{"pole_mass": 3.0}],
         "cartpole": [{"pole_mass": 2.0, "cart_mass": 0.5, "cart_size": 1.5}],
-        "cheetah": [{"torso_mass": 2.0, "broken_ankle": "front"}, {"broken_ankle": "back"}],
+        "cheetah": [{"torso_mass": 2.0, "broken_ankle": "front"}, {"broken_ankle": "back"}, {"broken_ankle": "front_limp"}],
     }
     for task, variants in cases.items():
         for v in variants:
@@ -195,9 +197,14 @@ def test_physics_params_match_dm_control_edit():
     default, heavy = envs.physics_params("cheetah"), envs.physics_params("cheetah", torso_mass=2.0)
     torso_mass = float(default.fields["body_mass"][1])
     assert float(heavy.fields["body_subtreemass"][1]) == pytest.approx(float(default.fields["body_subtreemass"][1]) + torso_mass, rel=1e-6)
+    # A broken ankle (the paper's F0) loses its spring and keeps its motor; a limp one loses both.
+    default_gear = float(default.fields["actuator_gear"][5, 0])
     front = envs.physics_params("cheetah", broken_ankle="front")
-    assert float(front.fields["actuator_gear"][5, 0]) == 0.0 and float(front.fields["jnt_stiffness"][8]) == 0.0
-    assert float(front.fields["actuator_acc0"][5]) == 0.0
+    assert float(front.fields["jnt_stiffness"][8]) == 0.0 and float(default.fields["jnt_stiffness"][8]) > 0.0
+    assert float(front.fields["actuator_gear"][5, 0]) == default_gear > 0.0
+    limp = envs.physics_params("cheetah", broken_ankle="front_limp")
+    assert float(limp.fields["actuator_gear"][5, 0]) == 0.0 and float(limp.fields["jnt_stiffness"][8]) == 0.0
+    assert float(limp.fields["actuator_acc0"][5]) == 0.0
 
 
 def test_stack():
@@ -222,7 +229,7 @@ def test_stack():
         ("pendulum", {"pole_mas": 2.0}, "pole_mas.*allowed: pole_mass"),
         ("pendulum", {"torso_mass": 2.0}, "torso_mass.*allowed: pole_mass"),
         ("cheetah", {"torso_mass": -2}, "torso_mass.*finite positive"),
-        ("cheetah", {"broken_ankle": "left"}, r"broken_ankle must be one of \[None, 'front', 'back'\]"),
+        ("cheetah", {"broken_ankle": "left"}, r"broken_ankle must be one of \[None, 'front', 'back', 'front_limp', 'back_limp'\]"),
         ("cheetah", {"broken_ankle": True}, "broken_ankle must be one of"),
         ("hopper", {}, "unknown task 'hopper'; allowed: cartpole, pendulum, cheetah"),
     ],
@@ -474,5 +481,5 @@ def test_a_task_whose_edit_disagrees_with_its_declared_physics_fails():
 
     with pytest.raises(ValueError, match=r"edit takes physics keywords \['pole_length', 'pole_mass'\].*declares \['pole_mass'\]"):
         dataclasses.replace(good, edit=edit)
-    assert envs.get_task("cheetah").choices == {"broken_ankle": (None, "front", "back")}
+    assert envs.get_task("cheetah").choices == {"broken_ankle": (None, "front", "back", "front_limp", "back_limp")}
     assert envs.get_task("cartpole").multipliers == ("pole_mass", "cart_mass", "cart_size")

@@ -29,6 +29,9 @@ def test_cells_come_from_the_task_config():
     assert [(c.algo, c.observed) for c in ch] == [("gan-mpc", "full"), ("gan-mpc-partial", "partial")]
     assert ch[0].paper == (0.136, 0.055) and dict(ch[0].physics) == {"torso_mass": 2.0, "broken_ankle": "front"}
     assert [c.paper for c in reproduce.cells("pendulum", ["gan-mpc"], ["P3"])] == [(0.553, 0.245)]
+    # the paper's F0/B0 are "front"/"back"; a limp ankle (motor gone too) is not a paper row
+    assert reproduce.label("cheetah", {"torso_mass": 1.5, "broken_ankle": "back"}) == "M1.5 F1 B0"
+    assert reproduce.label("cheetah", {"torso_mass": 2.0, "broken_ankle": "front_limp"}) == "M2 Flimp B1"
 
 
 @pytest.mark.slow  # a second compile (programs with host callbacks are not cached)
