@@ -286,3 +286,33 @@ def test_merge_gathers_cells_run_apart_and_refuses_bad_files(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "no such folder" in err and "would be ignored" in err and "hold no cartpole.json" in err
 
+
+
+def test_keep_cells_copies_a_cells_records_and_merges_it(tmp_path, capsys):
+    """``bin/keep_cells.py``: a cell folder run outside the repository (a ``reproduce --out``) has
+    its table file, log and per-seed JSON records copied (not its checkpoints) and is merged into
+    the table; an unfinished folder (no table file) stops it before anything is copied or merged."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("keep_cells", pathlib.Path(__file__).parents[1] / "bin" / "keep_cells.py")
+    keep_cells = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(keep_cells)
+    recs = json.loads((pathlib.Path(__file__).parents[1] / "results" / "pendulum.json").read_text())
+    cell, results, dest = tmp_path / "cells" / "c1", tmp_path / "results", tmp_path / "notes"
+    seed = cell / "runs" / "pendulum" / "P3_gan-mpc_abc" / "seed0"
+    (seed / "checkpoints").mkdir(parents=True)
+    for name in ("config.json", "metrics.json", "trained.json", "eval-16x1000.json"):
+        (seed / name).write_text("{}")
+    (seed / "checkpoints" / "big").write_text("x")
+    (cell / "pendulum.json").write_text(json.dumps(recs[:1]))
+    (tmp_path / "cells" / "c1.log").write_text("log")
+    unfinished = tmp_path / "cells" / "c2"
+    unfinished.mkdir()
+    assert keep_cells.main(["--table", "pendulum", "--dest", str(dest), "--results", str(results), str(cell), str(unfinished)]) == 2
+    assert not dest.exists() and not results.exists()
+    assert "no pendulum.json in" in capsys.readouterr().err
+    assert keep_cells.main(["--table", "pendulum", "--dest", str(dest), "--results", str(results), str(cell)]) == 0
+    kept = sorted(str(p.relative_to(dest)) for p in dest.rglob("*") if p.is_file())
+    assert kept == ["c1/pendulum.json", "c1/reproduce.log", "c1/seed0/config.json", "c1/seed0/eval-16x1000.json",
+                    "c1/seed0/metrics.json", "c1/seed0/trained.json"]
+    assert json.loads((results / "pendulum.json").read_text()) == recs[:1] and (results / "pendulum.md").is_file()
