@@ -328,6 +328,7 @@ def cell_record(cell: Cell, cfg, hp, returns, metrics: dict, demo_return: float,
     seed_means = np.asarray([relative_reward(r, demo)[0] for r in returns])
     rec = dict(
         variant=dict(cell.physics), label=cell.label, algo=cell.algo, observed=cell.observed,
+        physics_revision=config_lib.physics_revision(cell.task, dict(cell.physics)),
         mean=float(seed_means.mean()), std=float(seed_means.std()), seed_means=seed_means.tolist(),
         returns=returns.tolist(), episode_std=float((returns / demo).std(axis=1).mean()), seeds=list(range(len(returns))),
         episodes=int(cfg.eval_episodes), length=int(cfg.eval_len), demonstrator_return=demo,
@@ -350,7 +351,11 @@ def cell_dir(runs_dir: pathlib.Path, cell: Cell, cfg, hp) -> pathlib.Path:
     (so a cell run with other settings never overwrites it). ``episode_batching`` is hashed as
     ``vmap`` whatever it is: it changes how episodes run, not what they compute, so saved seeds
     are evaluated whichever way this machine runs faster (and folders from before keep their names)."""
-    key = json.dumps(dict(config=_what_it_computes(cfg.to_dict()), hparams=hp.to_dict(), physics=dict(cell.physics)), sort_keys=True)
+    key = dict(config=_what_it_computes(cfg.to_dict()), hparams=hp.to_dict(), physics=dict(cell.physics))
+    revision = config_lib.physics_revision(cell.task, dict(cell.physics))
+    if revision != 1:  # a variant whose definition changed gets new folders (first ones keep their names)
+        key["physics_revision"] = revision
+    key = json.dumps(key, sort_keys=True)
     name = f"{cell.label}_{cell.algo}_{hashlib.sha256(key.encode()).hexdigest()[:10]}".replace(" ", "_")
     return pathlib.Path(runs_dir) / name
 
@@ -444,8 +449,10 @@ def _same_settings(rec: dict, cell: Cell, seeds: int, preset: str, overrides: di
                    settings: tuple[dict, dict]) -> bool:
     """The same cell run with the same resolved settings: a record made before a default or a
     task's ``ours`` settings changed does not count, so resuming reruns it (a BC cell does not
-    compare the settings it never reads)."""
+    compare the settings it never reads), nor one of a variant whose definition changed since
+    (``physics_revision``)."""
     return (_same_cell(rec, cell, seeds, preset, overrides)
+            and rec.get("physics_revision", 1) == config_lib.physics_revision(cell.task, dict(cell.physics))
             and _as_json(_config_it_reads(_recorded_config(rec), cell.algo))
             == _as_json(_config_it_reads(settings[0], cell.algo))
             and _as_json(_hparams_it_reads(rec.get("hparams"), cell.algo))

@@ -354,6 +354,21 @@ def physics_doc(task: str, keyword: str) -> str:
     return entry.get("multiplier") or entry.get("doc", "")
 
 
+def physics_revision(task: str, physics: Mapping[str, Any]) -> int:
+    """Which definition of a variant a result was measured with: the highest ``revision`` that
+    ``configs/<task>.json`` gives a keyword ``physics`` sets away from its default (1 where none
+    does). A keyword's revision goes up when what its values simulate changes (the cheetah's
+    ``broken_ankle``: 2 since session 33), so a table record or saved seed of the old definition is
+    not taken for the new one."""
+    spec, entries = physics_spec(task), _task_file(task)["physics"]
+    out = 1
+    for name, value in check_physics(task, physics).items():
+        default = 1.0 if spec[name] is None else spec[name][0]
+        if value != default:
+            out = max(out, int(entries[name].get("revision", 1)))
+    return out
+
+
 def check_multiplier(task: str, name: str, value: Any) -> float:
     """A physics multiplier as a float; ``ValueError`` naming it unless a finite real number > 0."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):

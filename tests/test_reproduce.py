@@ -1,13 +1,14 @@
 """The table reproduction at tiny sizes: records, resume, the markdown and the chart; evaluation's
 relative reward and seed separation."""
 
+import hashlib
 import json
 import pathlib
 
 import numpy as np
 import pytest
 
-from ganmpc_jax import cli, demos, evaluate, reproduce, runs
+from ganmpc_jax import cli, config as config_lib, demos, evaluate, reproduce, runs
 
 TINY = dict(num_demos=4, traj_len=20, n_pre=1, n_dyn=1, n_mpc=1, horizon=3, gen_len=3, batch_size=4,
             dyn_hidden=(16, 16), cost_hidden=(16, 16), policy_hidden=(16,), next_state_hidden=(16,),
@@ -231,6 +232,31 @@ def test_reproduce_several_tables_skips_those_without_a_cell(capsys, tmp_path):
     err = capsys.readouterr().err
     assert "cartpole: no cell" in err and "pendulum: no cell" in err
     assert not list(tmp_path.glob("*.json"))
+
+
+def test_a_variant_whose_definition_changed_is_neither_resumed_nor_current():
+    """The cheetah's ``broken_ankle`` is at revision 2 (session 33: the spring only, not the motor
+    too): a broken-ankle record without that revision is stale and its cell gets a new folder; an
+    intact cheetah's record and folder are what they were (revision 1 everywhere else)."""
+    assert config_lib.physics_revision("cheetah", {"broken_ankle": "front"}) == 2
+    assert config_lib.physics_revision("cheetah", {"torso_mass": 2.0, "broken_ankle": None}) == 1
+    assert config_lib.physics_revision("pendulum", {"pole_mass": 3.0}) == 1
+    with pytest.raises(ValueError, match="broken_ankle must be one of"):
+        config_lib.physics_revision("cheetah", {"broken_ankle": "left"})
+    recs = {r["label"]: r for r in json.loads((pathlib.Path(__file__).parents[1] / "results" / "cheetah.json").read_text())
+            if r["algo"] == "bc"}
+    intact = recs["M1.5 F1 B1"]
+    assert not reproduce._is_stale(intact, "cheetah") and not reproduce._is_stale(dict(intact, physics_revision=1), "cheetah")
+    assert reproduce._is_stale(dict(intact, physics_revision=2), "cheetah")
+    broken = dict(intact, label="M1.5 F0 B1", variant={"broken_ankle": "front", "torso_mass": 1.5})
+    assert reproduce._is_stale(broken, "cheetah") and not reproduce._is_stale(dict(broken, physics_revision=2), "cheetah")
+    for label, renamed in (("M1.5 F0 B1", True), ("M1.5 F1 B1", False)):
+        cell = reproduce.cells("cheetah", ["bc"], [label])[0]
+        cfg, hp = reproduce._resolve(cell, "paper", {})
+        key = json.dumps(dict(config=reproduce._what_it_computes(cfg.to_dict()), hparams=hp.to_dict(),
+                              physics=dict(cell.physics)), sort_keys=True)  # the folder's key under revision 1
+        old_name = f"{label.replace(' ', '_')}_bc_{hashlib.sha256(key.encode()).hexdigest()[:10]}"
+        assert (reproduce.cell_dir("runs", cell, cfg, hp).name != old_name) == renamed, label
 
 
 def test_how_episodes_share_the_device_changes_neither_a_cells_folder_nor_its_record():
