@@ -6,9 +6,9 @@ A cell folder is what ``ganmpc-jax reproduce --out DIR`` wrote (``DIR/<table>.js
 ``DIR/runs/<table>/<cell>/seed*/``), run apart so that several cells can run side by side. For each
 folder this copies into ``DEST/<folder name>/``: the table file, the folder's log (``DIR.log`` beside
 it, or ``DIR/reproduce.log``; renamed ``reproduce.log``) and each seed's small JSON records
-(``config.json``, ``metrics.json``, ``trained.json``, ``eval-*.json``; not the checkpoints), then
-merges every folder into ``RESULTS/<table>.json``, ``.md`` and ``.png`` in one step (``reproduce
---merge``), so a folder that is missing its table file or holds a bad one changes nothing there.
+(``config.json``, ``metrics.json``, ``trained.json``, ``eval-*.json``; not the checkpoints) under
+``<cell run folder>/seed<N>/``, then merges every folder into ``RESULTS/<table>.json``, ``.md``
+and ``.png`` in one step (``reproduce --merge``), so a folder that is missing its table file or holds a bad one changes nothing there.
 
     python bin/keep_cells.py --table cheetah --dest bench_notes/session33 /work/cells/ch33_l2s_m2
 """
@@ -45,10 +45,11 @@ def keep(table: str, folder: pathlib.Path, dest: pathlib.Path) -> list[pathlib.P
     for seed in sorted((folder / "runs" / table).glob("*/seed*")):
         if not seed.is_dir():
             continue
-        (out / seed.name).mkdir(exist_ok=True)
+        to = out / seed.parent.name / seed.name  # the cell's run folder, then the seed (a folder may hold several cells)
+        to.mkdir(parents=True, exist_ok=True)
         for pattern in SEED_RECORDS:
             for f in sorted(seed.glob(pattern)):
-                written.append(pathlib.Path(shutil.copy2(f, out / seed.name / f.name)))
+                written.append(pathlib.Path(shutil.copy2(f, to / f.name)))
     return written
 
 

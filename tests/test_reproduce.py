@@ -339,6 +339,7 @@ def test_keep_cells_copies_a_cells_records_and_merges_it(tmp_path, capsys):
     assert "no pendulum.json in" in capsys.readouterr().err
     assert keep_cells.main(["--table", "pendulum", "--dest", str(dest), "--results", str(results), str(cell)]) == 0
     kept = sorted(str(p.relative_to(dest)) for p in dest.rglob("*") if p.is_file())
-    assert kept == ["c1/pendulum.json", "c1/reproduce.log", "c1/seed0/config.json", "c1/seed0/eval-16x1000.json",
-                    "c1/seed0/metrics.json", "c1/seed0/trained.json"]
+    run = "c1/P3_gan-mpc_abc/seed0"
+    assert kept == ["c1/P3_gan-mpc_abc/seed0/config.json", "c1/P3_gan-mpc_abc/seed0/eval-16x1000.json",
+                    f"{run}/metrics.json", f"{run}/trained.json", "c1/pendulum.json", "c1/reproduce.log"]
     assert json.loads((results / "pendulum.json").read_text()) == recs[:1] and (results / "pendulum.md").is_file()
