@@ -8,7 +8,8 @@ folder this copies into ``DEST/<folder name>/``: the table file, the folder's lo
 it, or ``DIR/reproduce.log``; renamed ``reproduce.log``) and each seed's small JSON records
 (``config.json``, ``metrics.json``, ``trained.json``, ``eval-*.json``; not the checkpoints) under
 ``<cell run folder>/seed<N>/``, then merges every folder into ``RESULTS/<table>.json``, ``.md``
-and ``.png`` in one step (``reproduce --merge``), so a folder that is missing its table file or holds a bad one changes nothing there.
+and ``.png`` in one step (``reproduce --merge``). A folder without its table file (a cell not yet
+evaluated) stops it before anything is copied; one with a bad table file leaves ``RESULTS`` as it was.
 
     python bin/keep_cells.py --table cheetah --dest bench_notes/session33 /work/cells/ch33_l2s_m2
 """
@@ -26,15 +27,9 @@ SEED_RECORDS = ("config.json", "metrics.json", "trained.json", "eval-*.json")
 
 
 def keep(table: str, folder: pathlib.Path, dest: pathlib.Path) -> list[pathlib.Path]:
-    """Copies one cell folder's records into ``dest/<folder name>/``; returns the files written.
-
-    Raises:
-      FileNotFoundError: ``folder`` has no ``<table>.json`` (the cell did not finish).
-    """
+    """Copies one cell folder's records (it holds ``<table>.json``: `main` checks) into
+    ``dest/<folder name>/``; returns the files written."""
     source = folder / f"{table}.json"
-    if not source.is_file():
-        raise FileNotFoundError(f"{folder}: no {table}.json (a cell folder holds one once its cell is "
-                                f"evaluated); nothing copied")
     out = dest / folder.name
     out.mkdir(parents=True, exist_ok=True)
     written = [pathlib.Path(shutil.copy2(source, out / source.name))]

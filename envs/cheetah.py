@@ -30,13 +30,13 @@ from ganmpc_jax.envs.rewards import tolerance
 __all__ = ["TASK"]
 
 _RUN_SPEED = 10.0
-_ANKLES = {"front": "ffoot", "back": "bfoot", "front_limp": "ffoot", "back_limp": "bfoot"}
+_ANKLES = {"front": "ffoot", "back": "bfoot"}  # a "_limp" ankle is the same joint
 
 
 def _edit(model: mujoco.MjModel, *, torso_mass: float, broken_ankle: str | None) -> None:
     _edits.scale_body_mass(model, "torso", torso_mass)
     if broken_ankle is not None:
-        name = _ANKLES[broken_ankle]
+        name = _ANKLES[broken_ankle.removesuffix("_limp")]
         model.jnt_stiffness[_edits.obj_id(model, mujoco.mjtObj.mjOBJ_JOINT, name)] = 0.0
         if broken_ankle.endswith("_limp"):
             model.actuator_gear[_edits.obj_id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, name), 0] = 0.0

@@ -89,6 +89,11 @@ class Cell:
     def observed(self) -> str:
         return "partial" if self.algo == "gan-mpc-partial" else "full"
 
+    @property
+    def physics_revision(self) -> int:
+        """The revision of this variant's definition (:func:`ganmpc_jax.settings.physics_revision`)."""
+        return config_lib.physics_revision(self.task, dict(self.physics))
+
 
 def cells(task: str, algos, variants=None) -> list[Cell]:
     """The table's cells for ``algos`` (rows in the paper's order), optionally only the rows whose
@@ -328,7 +333,7 @@ def cell_record(cell: Cell, cfg, hp, returns, metrics: dict, demo_return: float,
     seed_means = np.asarray([relative_reward(r, demo)[0] for r in returns])
     rec = dict(
         variant=dict(cell.physics), label=cell.label, algo=cell.algo, observed=cell.observed,
-        physics_revision=config_lib.physics_revision(cell.task, dict(cell.physics)),
+        physics_revision=cell.physics_revision,
         mean=float(seed_means.mean()), std=float(seed_means.std()), seed_means=seed_means.tolist(),
         returns=returns.tolist(), episode_std=float((returns / demo).std(axis=1).mean()), seeds=list(range(len(returns))),
         episodes=int(cfg.eval_episodes), length=int(cfg.eval_len), demonstrator_return=demo,
@@ -352,9 +357,8 @@ def cell_dir(runs_dir: pathlib.Path, cell: Cell, cfg, hp) -> pathlib.Path:
     ``vmap`` whatever it is: it changes how episodes run, not what they compute, so saved seeds
     are evaluated whichever way this machine runs faster (and folders from before keep their names)."""
     key = dict(config=_what_it_computes(cfg.to_dict()), hparams=hp.to_dict(), physics=dict(cell.physics))
-    revision = config_lib.physics_revision(cell.task, dict(cell.physics))
-    if revision != 1:  # a variant whose definition changed gets new folders (first ones keep their names)
-        key["physics_revision"] = revision
+    if cell.physics_revision != 1:  # a variant whose definition changed gets new folders (first ones keep their names)
+        key["physics_revision"] = cell.physics_revision
     key = json.dumps(key, sort_keys=True)
     name = f"{cell.label}_{cell.algo}_{hashlib.sha256(key.encode()).hexdigest()[:10]}".replace(" ", "_")
     return pathlib.Path(runs_dir) / name
@@ -452,7 +456,7 @@ def _same_settings(rec: dict, cell: Cell, seeds: int, preset: str, overrides: di
     compare the settings it never reads), nor one of a variant whose definition changed since
     (``physics_revision``)."""
     return (_same_cell(rec, cell, seeds, preset, overrides)
-            and rec.get("physics_revision", 1) == config_lib.physics_revision(cell.task, dict(cell.physics))
+            and rec.get("physics_revision", 1) == cell.physics_revision
             and _as_json(_config_it_reads(_recorded_config(rec), cell.algo))
             == _as_json(_config_it_reads(settings[0], cell.algo))
             and _as_json(_hparams_it_reads(rec.get("hparams"), cell.algo))

@@ -360,13 +360,9 @@ def physics_revision(task: str, physics: Mapping[str, Any]) -> int:
     does). A keyword's revision goes up when what its values simulate changes (the cheetah's
     ``broken_ankle``: 2 since session 33), so a table record or saved seed of the old definition is
     not taken for the new one."""
-    spec, entries = physics_spec(task), _task_file(task)["physics"]
-    out = 1
-    for name, value in check_physics(task, physics).items():
-        default = 1.0 if spec[name] is None else spec[name][0]
-        if value != default:
-            out = max(out, int(entries[name].get("revision", 1)))
-    return out
+    defaults, entries = check_physics(task, {}), _task_file(task)["physics"]
+    changed = [name for name, value in check_physics(task, physics).items() if value != defaults[name]]
+    return max((int(entries[name].get("revision", 1)) for name in changed), default=1)
 
 
 def check_multiplier(task: str, name: str, value: Any) -> float:

@@ -313,7 +313,6 @@ def test_merge_gathers_cells_run_apart_and_refuses_bad_files(tmp_path, capsys):
     assert "no such folder" in err and "would be ignored" in err and "hold no cartpole.json" in err
 
 
-
 def test_keep_cells_copies_a_cells_records_and_merges_it(tmp_path, capsys):
     """``bin/keep_cells.py``: a cell folder run outside the repository (a ``reproduce --out``) has
     its table file, log and per-seed JSON records copied (not its checkpoints) and is merged into
@@ -340,6 +339,6 @@ def test_keep_cells_copies_a_cells_records_and_merges_it(tmp_path, capsys):
     assert keep_cells.main(["--table", "pendulum", "--dest", str(dest), "--results", str(results), str(cell)]) == 0
     kept = sorted(str(p.relative_to(dest)) for p in dest.rglob("*") if p.is_file())
     run = "c1/P3_gan-mpc_abc/seed0"
-    assert kept == ["c1/P3_gan-mpc_abc/seed0/config.json", "c1/P3_gan-mpc_abc/seed0/eval-16x1000.json",
-                    f"{run}/metrics.json", f"{run}/trained.json", "c1/pendulum.json", "c1/reproduce.log"]
+    assert kept == [f"{run}/config.json", f"{run}/eval-16x1000.json", f"{run}/metrics.json", f"{run}/trained.json",
+                    "c1/pendulum.json", "c1/reproduce.log"]
     assert json.loads((results / "pendulum.json").read_text()) == recs[:1] and (results / "pendulum.md").is_file()
