@@ -400,7 +400,7 @@ def cmd_train(args) -> int:
 
     from ganmpc_jax import checkpoint, config as cfg_lib, demos as demos_lib, envs
     from ganmpc_jax.agent import make_models
-    from ganmpc_jax.runs import abstract_state, read_config
+    from ganmpc_jax.runs import abstract_state, physics_of, read_config
     from ganmpc_jax.train import compiled, demo_data, policy_of
 
     physics = _physics_from_args(args)
@@ -413,15 +413,22 @@ def cmd_train(args) -> int:
         raise CliError(str(e)) from None
     out = args.out or _default_out(args.task, args.algo, physics, args.seed, args.preset)
     demo_path = str(args.demos) if args.demos else None
-    resolved = dict(config=config.to_dict(), hparams=hparams.to_dict(), physics=physics, seed=args.seed,
+    resolved = dict(config=config.to_dict(), hparams=hparams.to_dict(), physics=physics,
+                    physics_revision=cfg_lib.physics_revision(args.task, physics), seed=args.seed,
                     preset=args.preset, demos=demo_path, versions=_versions(),
                     device=str(jax.devices()[0].device_kind))
     if (out / "config.json").exists() and not args.resume:
         raise CliError(f"{out} already holds a run; pass --resume to continue it or choose another --out")
     if args.resume:
         old = read_config(out)
-        keys = ("config", "hparams", "physics", "seed", "demos")
+        keys = ("config", "hparams", "seed", "demos")
         diff = [k for k in keys if old.get(k) != json.loads(json.dumps(resolved[k]))]
+        if "config" not in diff:  # the physics as they simulate today (a keyword's value may be renamed since)
+            trained = cfg_lib.check_physics(args.task, physics_of(old, out / "config.json"))
+            if trained != cfg_lib.check_physics(args.task, physics):
+                now = {k: v for k, v in trained.items() if v != cfg_lib.check_physics(args.task, {})[k]}
+                renamed = f" (recorded as {old.get('physics')}, named {now} today)" if old.get("physics") != now else ""
+                diff.append(f"physics: that run's {now or 'default'}{renamed} against {physics or 'default'}")
         if diff:
             raise CliError(f"--resume: the settings differ from {out}/config.json in {diff}")
 

@@ -53,7 +53,7 @@ def render_run(run_dir, out: str | os.PathLike, *, steps: int = 500, seed: int =
     from ganmpc_jax.envs import get_task
     from ganmpc_jax.agent import make_receding_actor
     from ganmpc_jax.envs import base as env_base
-    from ganmpc_jax.runs import load_state
+    from ganmpc_jax.runs import load_state, physics_of
     from ganmpc_jax.train import policy_of
 
     resolved, models, hparams, physics_params, _, _, state = load_state(run_dir)
@@ -76,7 +76,8 @@ def render_run(run_dir, out: str | os.PathLike, *, steps: int = 500, seed: int =
 
     qpos, rewards = (np.asarray(x) for x in episode(jax.random.PRNGKey(seed)))
     task = get_task(models.config.task)
-    imitator_model = env_base.edit_model(task, env_base.load_model(task.xml), **resolved["physics"])
+    physics = physics_of(resolved, pathlib.Path(run_dir) / "config.json")  # as trained, if renamed since
+    imitator_model = env_base.edit_model(task, env_base.load_model(task.xml), **physics)
     demo_model = env_base.load_model(task.xml)
     d = demos_lib.load(models.config.task, resolved.get("demos"))
     left = _frames(imitator_model, qpos, width, height, camera)

@@ -2,7 +2,8 @@
 
 A run folder holds::
 
-    config.json      the resolved settings: static config, hyperparameters, physics, seed, demos
+    config.json      the resolved settings: static config, hyperparameters, physics (and the
+                     revision of its definition, ``physics_revision``), seed, demos
     metrics.jsonl    one JSON object per iteration (``train``); ``metrics.json``, each metric's list
                      over iterations (sweeps and table cells)
     events.*         TensorBoard event files (the same metrics)
@@ -28,7 +29,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ganmpc_jax import checkpoint, demos as demos_lib, envs
+from ganmpc_jax import checkpoint, config as config_lib, demos as demos_lib, envs
 from ganmpc_jax.agent import make_models, make_receding_actor
 from ganmpc_jax.config import HParams, TrainConfig
 from ganmpc_jax.train import DemoData, TrainState, demo_data, init_state, policy_of
@@ -47,10 +48,34 @@ def read_config(run_dir: str | pathlib.Path) -> dict:
         raise RunError(f"corrupt {path}: {e}") from None
 
 
-def settings_of(resolved: dict) -> tuple[TrainConfig, HParams, dict]:
-    """``(config, hparams, physics)`` from a resolved ``config.json`` dict."""
+def physics_of(resolved: dict, where: Any = "config.json") -> dict:
+    """A run's physics keywords as they simulate today (:func:`ganmpc_jax.config.physics_today`),
+    from a resolved ``config.json`` dict and its ``physics_revision``. A folder that records no
+    revision (written before run folders carried one) is taken as revision 1 unless its physics
+    sets a keyword whose definition has changed since: then which one it was trained with cannot
+    be told, and one :class:`RunError` says what to add to ``where``."""
+    task, physics = resolved["config"]["task"], dict(resolved["physics"])
+    revision = resolved.get("physics_revision")
+    try:
+        if revision is None:
+            now = config_lib.physics_revision(task, physics)
+            if now != 1:
+                raise RunError(f"{where} records no physics_revision, and its physics {physics} set a keyword whose "
+                               f"definition changed (now revision {now}); add \"physics_revision\": 1 to it if the "
+                               f"run was trained before that change, {now} if after")
+            revision = 1
+        return config_lib.physics_today(task, physics, revision)
+    except RunError:
+        raise
+    except ValueError as e:
+        raise RunError(f"{where}: {e}") from None
+
+
+def settings_of(resolved: dict, where: Any = "config.json") -> tuple[TrainConfig, HParams, dict]:
+    """``(config, hparams, physics)`` from a resolved ``config.json`` dict, the physics as they
+    simulate today (:func:`physics_of`)."""
     static = {k: (tuple(v) if isinstance(v, list) else v) for k, v in resolved["config"].items()}
-    return TrainConfig(**static), HParams(**resolved["hparams"]), dict(resolved["physics"])
+    return TrainConfig(**static), HParams(**resolved["hparams"]), physics_of(resolved, where)
 
 
 def abstract_state(models, hparams: HParams, data: DemoData) -> TrainState:
@@ -66,7 +91,7 @@ def load_state(run_dir: str | pathlib.Path, step: int | None = None):
     """
     run_dir = pathlib.Path(run_dir)
     resolved = read_config(run_dir)
-    config, hparams, physics = settings_of(resolved)
+    config, hparams, physics = settings_of(resolved, run_dir / "config.json")
     if resolved.get("demos") == IN_MEMORY:
         raise RunError(f"{run_dir}: its demonstrations were passed to the sweep in memory, not as a file, so "
                        "they cannot be loaded again; pass a path (run_sweep(..., demos=PATH)) to keep the run loadable")
@@ -90,7 +115,8 @@ def save_trained(folder: str | pathlib.Path, *, config: TrainConfig, hparams: HP
     folder.mkdir(parents=True, exist_ok=True)
     device = str(jax.devices()[0].device_kind)
     (folder / "config.json").write_text(json.dumps(dict(
-        config=config.to_dict(), hparams=hparams.to_dict(), physics=dict(physics), seed=int(seed), preset=preset,
+        config=config.to_dict(), hparams=hparams.to_dict(), physics=dict(physics),
+        physics_revision=config_lib.physics_revision(config.task, physics), seed=int(seed), preset=preset,
         demos=demos, versions=versions(), device=device), indent=1, sort_keys=True))
     (folder / "metrics.json").write_text(json.dumps({k: np.asarray(v).tolist() for k, v in metrics.items()}))
     checkpoint.save(folder / "checkpoints", config.n_mpc, state)

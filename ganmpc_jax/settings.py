@@ -365,6 +365,31 @@ def physics_revision(task: str, physics: Mapping[str, Any]) -> int:
     return max((int(entries[name].get("revision", 1)) for name in changed), default=1)
 
 
+def physics_today(task: str, physics: Mapping[str, Any], revision: int) -> dict[str, Any]:
+    """The physics keywords that simulate today what ``physics`` simulated when it was recorded
+    under ``revision`` (a run folder's ``physics_revision``): each value a keyword's later
+    revisions renamed (``configs/<task>.json``'s ``renamed``: revision -> {old value: today's}) is
+    replaced, so that a run of the cheetah's ``broken_ankle="back"`` from revision 1 evaluates,
+    renders and resumes as the ``back_limp`` it was trained on.
+
+    Raises:
+      ValueError: ``revision`` is not a whole number >= 1, or is newer than this version of the
+        library knows for a keyword ``physics`` sets."""
+    if isinstance(revision, bool) or not isinstance(revision, int) or revision < 1:
+        raise ValueError(f"physics_revision must be a whole number >= 1, got {revision!r}")
+    entries, out = _task_file(task)["physics"], dict(physics)
+    for name, value in physics.items():
+        entry = entries.get(name, {})  # an unknown keyword: check_physics names it
+        current = int(entry.get("revision", 1))
+        if revision > current and value != check_physics(task, {})[name]:
+            raise ValueError(f"{task} physics keyword {name} was recorded under revision {revision} of its "
+                             f"definition; this version of ganmpc-jax knows revision {current} at most (upgrade it)")
+        for r in range(revision, current):
+            value = entry.get("renamed", {}).get(str(r), {}).get(value, value)
+        out[name] = value
+    return out
+
+
 def check_multiplier(task: str, name: str, value: Any) -> float:
     """A physics multiplier as a float; ``ValueError`` naming it unless a finite real number > 0."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):

@@ -4,6 +4,7 @@ relative reward and seed separation."""
 import hashlib
 import json
 import pathlib
+import re
 
 import numpy as np
 import pytest
@@ -342,3 +343,54 @@ def test_keep_cells_copies_a_cells_records_and_merges_it(tmp_path, capsys):
     assert kept == [f"{run}/config.json", f"{run}/eval-16x1000.json", f"{run}/metrics.json", f"{run}/trained.json",
                     "c1/pendulum.json", "c1/reproduce.log"]
     assert json.loads((results / "pendulum.json").read_text()) == recs[:1] and (results / "pendulum.md").is_file()
+
+
+def test_a_run_folder_keeps_the_physics_it_was_trained_with(tmp_path, capsys):
+    """A run folder records ``physics_revision``; one of an older revision evaluates, renders and
+    resumes as what it was trained on (the cheetah's ``back`` of revision 1 is today's
+    ``back_limp``), one that records none while setting a changed keyword is refused with what to
+    add, and a resume under the keyword's new meaning is refused."""
+    today = config_lib.physics_today
+    assert today("cheetah", {"broken_ankle": "back", "torso_mass": 2.0}, 1) == {"broken_ankle": "back_limp", "torso_mass": 2.0}
+    assert today("cheetah", {"broken_ankle": "back"}, 2) == {"broken_ankle": "back"}
+    assert today("cheetah", {"broken_ankle": None}, 1) == {"broken_ankle": None}
+    assert today("pendulum", {"pole_mass": 3.0}, 1) == {"pole_mass": 3.0}
+    with pytest.raises(ValueError, match="knows revision 2 at most"):
+        today("cheetah", {"broken_ankle": "back"}, 3)
+    with pytest.raises(ValueError, match="whole number >= 1"):
+        today("cheetah", {"broken_ankle": "back"}, 0)
+
+    physics = {"broken_ankle": "back"}
+    cfg, hp = config_lib.resolve("cheetah", "gan-mpc", "paper", {}, physics=physics)
+    resolved = dict(config=cfg.to_dict(), hparams=hp.to_dict(), physics=physics, seed=0, preset="paper", demos=None)
+    with pytest.raises(runs.RunError, match='records no physics_revision.*add "physics_revision": 1'):
+        runs.physics_of(resolved)
+    assert runs.physics_of(dict(resolved, physics={"torso_mass": 2.0})) == {"torso_mass": 2.0}
+    assert runs.settings_of(dict(resolved, physics_revision=1))[2] == {"broken_ankle": "back_limp"}
+
+    out = tmp_path / "run"
+    out.mkdir()
+    for revision, flag, match in ((None, "back", "records no physics_revision"),
+                                  (1, "back", r"physics: that run's \{'broken_ankle': 'back_limp'\} \(recorded as "
+                                              r"\{'broken_ankle': 'back'\}")):
+        (out / "config.json").write_text(json.dumps(resolved if revision is None else dict(resolved, physics_revision=revision)))
+        argv = ["train", "--task", "cheetah", "--broken-ankle", flag, "--out", str(out), "--resume"]
+        assert cli.main(argv) == 2
+        assert re.search(match, capsys.readouterr().err), revision
+
+    # a sweep's point: trained under revision 1 as "back", asked for as today's "back_limp": the same run
+    from ganmpc_jax import sweep
+
+    # (folders named after each point's physics; each holds a run trained under revision 1 as "back")
+    kw = dict(config=cfg.to_dict(), hparams=[hp.to_dict()], preset="paper", demos=None)
+    for ankle, same in (("back_limp", True), ("back", False)):
+        point = dict(physics={"broken_ankle": ankle}, hparams={}, seed=0)
+        folder = tmp_path / ankle / sweep._name(point)
+        folder.mkdir(parents=True)
+        (folder / "trained.json").write_text("{}")
+        (folder / "config.json").write_text(json.dumps(dict(resolved, physics_revision=1)))
+        if same:
+            assert sweep.trained_points(tmp_path / ankle, [point], **kw)
+        else:
+            with pytest.raises(runs.RunError, match="trained with other settings.*physics differ"):
+                sweep.trained_points(tmp_path / ankle, [point], **kw)
