@@ -43,11 +43,13 @@ for r in runs:
 print()
 for task in sorted({r["task"] for r in runs}):
     for polyak in sorted({r["polyak"] for r in runs if r["task"] == task}):
-        rs = [r for r in runs if r["task"] == task and r["polyak"] == polyak and r["cap"] > 0]
+        # (session 7's lr 1e-9 runs, the GAN frozen on purpose, are left out of the summary)
+        rs = [r for r in runs if r["task"] == task and r["polyak"] == polyak and r["lr"] >= 1e-6]
         if not rs:
             continue
         steps = [s for r in rs for s in r["steps"]]
         ratio = [abs(s) / r["cap"] for r in rs for s in r["steps"]]
         print(f"{task} polyak {polyak:g}: {len(rs)} runs, {len(steps)} iterations; steps down {sum(s < 0 for s in steps)}"
               f"/{len(steps)}; |step| / cap median {statistics.median(ratio):.2f}, max {max(ratio):.2f}; "
-              f"a at the end {min(r['alpha_end'] for r in rs):.4f}-{max(r['alpha_end'] for r in rs):.4f}")
+              f"a at the end {min(r['alpha_end'] for r in rs):.4f}-{max(r['alpha_end'] for r in rs):.4f}; "
+              f"|logit| at the end mean {statistics.mean(abs(r['logit_end']) for r in rs):.4f}")
