@@ -372,19 +372,23 @@ def physics_today(task: str, physics: Mapping[str, Any], revision: int) -> dict[
     replaced, so that a run of the cheetah's ``broken_ankle="back"`` from revision 1 evaluates,
     renders and resumes as the ``back_limp`` it was trained on.
 
+    ``revision`` is one number for the whole variant (the highest of its keywords',
+    :func:`physics_revision`), so a keyword is renamed from ``revision`` on; that is exact while at
+    most one keyword of a task has ever been revised (today: the cheetah's ``broken_ankle``).
+
     Raises:
       ValueError: ``revision`` is not a whole number >= 1, or is newer than this version of the
-        library knows for a keyword ``physics`` sets."""
+        library knows for ``physics`` (also for an unknown keyword or value: :func:`check_physics`)."""
     if isinstance(revision, bool) or not isinstance(revision, int) or revision < 1:
         raise ValueError(f"physics_revision must be a whole number >= 1, got {revision!r}")
+    known = physics_revision(task, physics)
+    if revision > known:
+        raise ValueError(f"{task} physics {dict(physics)} were recorded under revision {revision} of their "
+                         f"definition; this version of ganmpc-jax knows revision {known} at most for them (upgrade it)")
     entries, out = _task_file(task)["physics"], dict(physics)
     for name, value in physics.items():
-        entry = entries.get(name, {})  # an unknown keyword: check_physics names it
-        current = int(entry.get("revision", 1))
-        if revision > current and value != check_physics(task, {})[name]:
-            raise ValueError(f"{task} physics keyword {name} was recorded under revision {revision} of its "
-                             f"definition; this version of ganmpc-jax knows revision {current} at most (upgrade it)")
-        for r in range(revision, current):
+        entry = entries[name]
+        for r in range(revision, int(entry.get("revision", 1))):
             value = entry.get("renamed", {}).get(str(r), {}).get(value, value)
         out[name] = value
     return out

@@ -353,10 +353,15 @@ def test_a_run_folder_keeps_the_physics_it_was_trained_with(tmp_path, capsys):
     today = config_lib.physics_today
     assert today("cheetah", {"broken_ankle": "back", "torso_mass": 2.0}, 1) == {"broken_ankle": "back_limp", "torso_mass": 2.0}
     assert today("cheetah", {"broken_ankle": "back"}, 2) == {"broken_ankle": "back"}
+    assert today("cheetah", {"broken_ankle": "back", "torso_mass": 2.0}, 2) == {"broken_ankle": "back", "torso_mass": 2.0}
     assert today("cheetah", {"broken_ankle": None}, 1) == {"broken_ankle": None}
     assert today("pendulum", {"pole_mass": 3.0}, 1) == {"pole_mass": 3.0}
     with pytest.raises(ValueError, match="knows revision 2 at most"):
         today("cheetah", {"broken_ankle": "back"}, 3)
+    with pytest.raises(ValueError, match="knows revision 1 at most"):
+        today("cheetah", {"torso_mass": 2.0}, 2)
+    with pytest.raises(ValueError, match="unknown physics keyword"):
+        today("cheetah", {"pole_mass": 2.0}, 1)
     with pytest.raises(ValueError, match="whole number >= 1"):
         today("cheetah", {"broken_ankle": "back"}, 0)
 
