@@ -400,7 +400,7 @@ def cmd_train(args) -> int:
 
     from ganmpc_jax import checkpoint, config as cfg_lib, demos as demos_lib, envs
     from ganmpc_jax.agent import make_models
-    from ganmpc_jax.runs import abstract_state, physics_of, read_config
+    from ganmpc_jax.runs import abstract_state, physics_differ, read_config
     from ganmpc_jax.train import compiled, demo_data, policy_of
 
     physics = _physics_from_args(args)
@@ -423,12 +423,10 @@ def cmd_train(args) -> int:
         old = read_config(out)
         keys = ("config", "hparams", "seed", "demos")
         diff = [k for k in keys if old.get(k) != json.loads(json.dumps(resolved[k]))]
-        if "config" not in diff:  # the physics as they simulate today (a keyword's value may be renamed since)
-            trained = cfg_lib.check_physics(args.task, physics_of(old, out / "config.json"))
-            if trained != cfg_lib.check_physics(args.task, physics):
-                now = {k: v for k, v in trained.items() if v != cfg_lib.check_physics(args.task, {})[k]}
-                renamed = f" (recorded as {old.get('physics')}, named {now} today)" if old.get("physics") != now else ""
-                diff.append(f"physics: that run's {now or 'default'}{renamed} against {physics or 'default'}")
+        # the physics as they simulate today (a keyword's value may be renamed since)
+        if "config" not in diff and (now := physics_differ(old, physics, out / "config.json")) is not None:
+            renamed = f" (recorded as {old.get('physics')}, named {now} today)" if old.get("physics") != now else ""
+            diff.append(f"physics: that run's {now or 'default'}{renamed} against {physics or 'default'}")
         if diff:
             raise CliError(f"--resume: the settings differ from {out}/config.json in {diff}")
 

@@ -71,6 +71,19 @@ def physics_of(resolved: dict, where: Any = "config.json") -> dict:
         raise RunError(f"{where}: {e}") from None
 
 
+def physics_differ(resolved: dict, physics: dict, where: Any = "config.json") -> dict | None:
+    """``None`` where the run of a resolved ``config.json`` dict was trained with ``physics`` as
+    they simulate today (:func:`physics_of`, defaults filled in on both sides); else the run's own
+    physics under today's names, its keywords away from their defaults only (what ``--resume`` of
+    ``train`` and ``sweep`` refuses to continue with other physics)."""
+    task = resolved["config"]["task"]
+    trained = config_lib.check_physics(task, physics_of(resolved, where))
+    if trained == config_lib.check_physics(task, physics):
+        return None
+    defaults = config_lib.check_physics(task, {})
+    return {k: v for k, v in trained.items() if v != defaults[k]}
+
+
 def settings_of(resolved: dict, where: Any = "config.json") -> tuple[TrainConfig, HParams, dict]:
     """``(config, hparams, physics)`` from a resolved ``config.json`` dict, the physics as they
     simulate today (:func:`physics_of`)."""

@@ -32,7 +32,7 @@ from ganmpc_jax.agent import make_models
 from ganmpc_jax.evaluate import eval_seed, record as eval_record
 from ganmpc_jax.errors import RunError
 from ganmpc_jax.reproduce import CellProgress, _what_it_computes, evaluate_in_calls, saved_eval
-from ganmpc_jax.runs import IN_MEMORY, load_trained, physics_of, save_trained
+from ganmpc_jax.runs import IN_MEMORY, load_trained, physics_differ, save_trained
 from ganmpc_jax.train import compiled_eval_grid, compiled_train_grid, demo_data, listening
 
 __all__ = ["IN_MEMORY", "grid", "point_hparams", "run_sweep", "trained_points"]
@@ -146,9 +146,8 @@ def trained_points(out: pathlib.Path, points: list[dict], *, config: dict, hpara
         old["config"] = _what_it_computes(old.get("config"))  # how episodes are batched may change on resuming
         new = dict(config=_what_it_computes(config), hparams=hp, seed=p["seed"], preset=preset, demos=demos)
         diff = [k for k, v in new.items() if old.get(k) != json.loads(json.dumps(v))]
-        task = config["task"]  # the physics as they simulate today: a keyword's value may be renamed since
-        if "config" not in diff and (config_lib.check_physics(task, physics_of(old, f / "config.json"))
-                                     != config_lib.check_physics(task, p["physics"])):
+        # the physics as they simulate today: a keyword's value may be renamed since
+        if "config" not in diff and physics_differ(old, p["physics"], f / "config.json") is not None:
             diff.append("physics")
         if diff:
             raise RunError(f"{f}: trained with other settings than this sweep's ({', '.join(diff)} differ); "
