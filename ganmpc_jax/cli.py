@@ -421,6 +421,8 @@ def cmd_train(args) -> int:
         raise CliError(f"{out} already holds a run; pass --resume to continue it or choose another --out")
     if args.resume:
         old = read_config(out)
+        if isinstance(old.get("hparams"), dict):  # a field added since is read at its default
+            old["hparams"] = cfg_lib.recorded_hparams(old["hparams"])
         keys = ("config", "hparams", "seed", "demos")
         diff = [k for k in keys if old.get(k) != json.loads(json.dumps(resolved[k]))]
         # the physics as they simulate today (a keyword's value may be renamed since)

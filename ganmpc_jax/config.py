@@ -27,7 +27,7 @@ from ganmpc_jax.settings import (ALGOS, CHOICES, HPARAM_KEYS, PRESETS, PRESETS_W
 
 __all__ = ["ALGOS", "CHOICES", "HPARAM_KEYS", "PRESETS", "PRESETS_WITHOUT_OURS", "STATIC_KEYS", "TASKS", "HParams",
            "HParamsSpec", "TrainConfig", "check_physics", "expert_settings", "our_settings", "paper_settings",
-           "paper_table", "physics_revision", "physics_spec", "physics_today", "resolve"]
+           "paper_table", "physics_revision", "physics_spec", "physics_today", "recorded_hparams", "resolve"]
 
 
 @struct.dataclass
@@ -50,12 +50,22 @@ class HParams(HParamsSpec):
                 raise ValueError(f"hyperparameter {f.name} must be > 0, got {v!r}")
             if f.name == "polyak" and not np.all((arr >= 0) & (arr < 1)):
                 raise ValueError(f"hyperparameter polyak must be in [0, 1), got {v!r}")
-            if f.name in ("clip", "r1", "gamma", "action_weight") and not np.all(arr >= 0):
+            if f.name in ("clip", "r1", "gamma", "action_weight", "alpha_lr_scale") and not np.all(arr >= 0):
                 raise ValueError(f"hyperparameter {f.name} must be >= 0, got {v!r}")
         return self
 
     def to_dict(self) -> dict:
         return {f.name: float(getattr(self, f.name)) for f in dataclasses.fields(self)}
+
+
+def recorded_hparams(recorded: Mapping[str, Any] | None) -> dict | None:
+    """A stored ``hparams`` dict (a run's ``config.json``, a table record) with every field added to
+    :class:`HParams` since it was written at its default, which keeps the behaviour the run had
+    (e.g. ``alpha_lr_scale`` 1); ``None`` stays ``None``. For comparing a stored run with a command's
+    settings: a new field's default does not make every earlier run "other settings"."""
+    if recorded is None:
+        return None
+    return {**HParams().to_dict(), **recorded}
 
 
 def resolve(task: str, algo: str = "gan-mpc", preset: str = "paper",

@@ -351,12 +351,18 @@ def cell_record(cell: Cell, cfg, hp, returns, metrics: dict, demo_return: float,
     return rec
 
 
+# Hyperparameters added after the first cell folders were named, with the default that keeps the
+# behaviour those had: left out of the hash at that default, so the folders keep their names.
+_ADDED_HPARAMS = {"alpha_lr_scale": 1.0}
+
+
 def cell_dir(runs_dir: pathlib.Path, cell: Cell, cfg, hp) -> pathlib.Path:
     """A cell's folder of trained seeds: its label, algorithm and a hash of its resolved settings
     (so a cell run with other settings never overwrites it). ``episode_batching`` is hashed as
     ``vmap`` whatever it is: it changes how episodes run, not what they compute, so saved seeds
     are evaluated whichever way this machine runs faster (and folders from before keep their names)."""
-    key = dict(config=_what_it_computes(cfg.to_dict()), hparams=hp.to_dict(), physics=dict(cell.physics))
+    hparams = {k: v for k, v in hp.to_dict().items() if _ADDED_HPARAMS.get(k, object()) != v}
+    key = dict(config=_what_it_computes(cfg.to_dict()), hparams=hparams, physics=dict(cell.physics))
     if cell.physics_revision != 1:  # a variant whose definition changed gets new folders (first ones keep their names)
         key["physics_revision"] = cell.physics_revision
     key = json.dumps(key, sort_keys=True)
@@ -417,7 +423,7 @@ def _recorded_config(rec: dict) -> dict | None:
 
 # Hyperparameters that only the MPC algorithms' training and planning read (the GAN and cost
 # updates, the MPC cost's weights): a BC cell computes the same whatever they are.
-_NOT_READ_BY_BC = ("lr", "r1", "polyak", "gamma", "action_weight")
+_NOT_READ_BY_BC = ("lr", "r1", "polyak", "gamma", "action_weight", "alpha_lr_scale")
 # Static settings a BC cell never reads either: the dynamics, N_Psi, cost, discriminator and value
 # models' shapes and fits (each from its own key of init's split, so the BC fit's keys stay the
 # same), the training loop BC skips, and the planner. BC reads the demonstrations (num_demos,
@@ -459,7 +465,7 @@ def _same_settings(rec: dict, cell: Cell, seeds: int, preset: str, overrides: di
             and rec.get("physics_revision", 1) == cell.physics_revision
             and _as_json(_config_it_reads(_recorded_config(rec), cell.algo))
             == _as_json(_config_it_reads(settings[0], cell.algo))
-            and _as_json(_hparams_it_reads(rec.get("hparams"), cell.algo))
+            and _as_json(_hparams_it_reads(config_lib.recorded_hparams(rec.get("hparams")), cell.algo))
             == _as_json(_hparams_it_reads(settings[1], cell.algo)))
 
 

@@ -252,6 +252,11 @@ class HParamsSpec:
       action_weight: weight of the engineered action penalty (ours: 0.3 against the BC guess; 0.01,
         an effort penalty, with the ``flow`` cost of pendulum's ``configs`` file; see
         ``TrainConfig.action_ref``).
+      alpha_lr_scale: the learning rate of the cost weight's logit (``alpha = sigmoid(logit)``, the
+        learned term's share) as a multiple of ``lr``; the terminal net keeps ``lr`` (ours: 1, one
+        rate for all, as the paper; 0 freezes the weight at its start). With 10 generator steps
+        through Polyak 0.9 the logit moves at most ~``lr`` per iteration at 1 (BENCHMARKS.md,
+        "the cost weight's step budget").
     """
 
     lr: float = 1e-3
@@ -263,6 +268,7 @@ class HParamsSpec:
     polyak: float = 0.9
     gamma: float = 1.0
     action_weight: float = 0.3
+    alpha_lr_scale: float = 1.0
 
 
 STATIC_KEYS = tuple(f.name for f in dataclasses.fields(TrainConfig))

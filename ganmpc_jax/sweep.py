@@ -144,6 +144,8 @@ def trained_points(out: pathlib.Path, points: list[dict], *, config: dict, hpara
         except (OSError, ValueError) as e:
             raise RunError(f"{f}/config.json: not a readable run config ({e})") from None
         old["config"] = _what_it_computes(old.get("config"))  # how episodes are batched may change on resuming
+        if isinstance(old.get("hparams"), dict):  # a field added since is read at its default
+            old["hparams"] = config_lib.recorded_hparams(old["hparams"])
         new = dict(config=_what_it_computes(config), hparams=hp, seed=p["seed"], preset=preset, demos=demos)
         diff = [k for k, v in new.items() if old.get(k) != json.loads(json.dumps(v))]
         # the physics as they simulate today: a keyword's value may be renamed since

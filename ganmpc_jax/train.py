@@ -324,6 +324,8 @@ def train_step(state: TrainState, models: Models, hparams: HParams, physics, dat
         cost, cost_opt, _ = carry
         (loss, _), grads = jax.value_and_grad(gen_loss, has_aux=True)(cost)
         updates, cost_opt = gan_optim.update(grads, cost_opt, cost)
+        # The weight's own rate: Adam's step is ~lr whatever the gradient's size, so scale the step.
+        updates = updates._replace(alpha_logit=updates.alpha_logit * hparams.alpha_lr_scale)
         return optax.apply_updates(cost, updates), cost_opt, loss
 
     cost_opt0 = losses.set_hyperparams(state.cost_opt, hparams.lr, hparams.clip)

@@ -254,10 +254,40 @@ def test_a_variant_whose_definition_changed_is_neither_resumed_nor_current():
     for label, renamed in (("M1.5 F0 B1", True), ("M1.5 F1 B1", False)):
         cell = reproduce.cells("cheetah", ["bc"], [label])[0]
         cfg, hp = reproduce._resolve(cell, "paper", {})
-        key = json.dumps(dict(config=reproduce._what_it_computes(cfg.to_dict()), hparams=hp.to_dict(),
+        before = {k: v for k, v in hp.to_dict().items() if k != "alpha_lr_scale"}  # as hparams were then
+        key = json.dumps(dict(config=reproduce._what_it_computes(cfg.to_dict()), hparams=before,
                               physics=dict(cell.physics)), sort_keys=True)  # the folder's key under revision 1
         old_name = f"{label.replace(' ', '_')}_bc_{hashlib.sha256(key.encode()).hexdigest()[:10]}"
         assert (reproduce.cell_dir("runs", cell, cfg, hp).name != old_name) == renamed, label
+
+
+def test_a_hyperparameter_added_since_keeps_earlier_records_and_folders_at_its_default():
+    """``alpha_lr_scale`` came after the committed tables: their records (no such key) are current
+    and their seed folders keep their names at its default 1; another value is another cell."""
+    recs = [r for r in json.loads((pathlib.Path(__file__).parents[1] / "results" / "pendulum.json").read_text())
+            if r["algo"] == "gan-mpc" and r["label"] == "P3"]
+    assert recs and "alpha_lr_scale" not in recs[0]["hparams"]
+    rec = recs[0]
+    cell = reproduce.cells("pendulum", ["gan-mpc"], ["P3"])[0]
+    cfg, hp = reproduce._resolve(cell, rec["preset"], rec["overrides"])
+    assert reproduce._same_settings(rec, cell, len(rec["seeds"]), rec["preset"], rec["overrides"],
+                                    (cfg.to_dict(), hp.to_dict()))
+    key = json.dumps(dict(config=reproduce._what_it_computes(cfg.to_dict()), hparams=rec["hparams"],
+                          physics=dict(cell.physics)), sort_keys=True)
+    assert reproduce.cell_dir("runs", cell, cfg, hp).name == f"P3_gan-mpc_{hashlib.sha256(key.encode()).hexdigest()[:10]}"
+    over = dict(rec["overrides"], alpha_lr_scale=100.0)
+    cfg2, hp2 = reproduce._resolve(cell, rec["preset"], over)
+    assert hp2.alpha_lr_scale == 100.0
+    assert not reproduce._same_settings(rec, cell, len(rec["seeds"]), rec["preset"], rec["overrides"],
+                                        (cfg2.to_dict(), hp2.to_dict()))
+    assert reproduce.cell_dir("runs", cell, cfg2, hp2) != reproduce.cell_dir("runs", cell, cfg, hp)
+    # BC never reads it: a BC record stays current whatever it is
+    bc = [r for r in json.loads((pathlib.Path(__file__).parents[1] / "results" / "pendulum.json").read_text())
+          if r["algo"] == "bc" and r["label"] == "P3"][0]
+    bc_cell = reproduce.cells("pendulum", ["bc"], ["P3"])[0]
+    cfg3, hp3 = reproduce._resolve(bc_cell, bc["preset"], dict(bc["overrides"], alpha_lr_scale=100.0))
+    assert reproduce._same_settings(bc, bc_cell, len(bc["seeds"]), bc["preset"], bc["overrides"],
+                                    (cfg3.to_dict(), hp3.to_dict()))
 
 
 def test_how_episodes_share_the_device_changes_neither_a_cells_folder_nor_its_record():

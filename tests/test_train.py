@@ -133,6 +133,27 @@ def test_a_changed_learning_rate_between_steps_takes_effect(setup, run):
     assert big_cost > 1e-4 and big_dyn > 1e-4, (big_cost, big_dyn)
 
 
+def test_the_cost_weight_takes_its_own_rate(setup, run):
+    """``alpha_lr_scale`` scales the weight's step only: 0 keeps the weight where it was while the
+    terminal net still moves; 10 moves it several times as far as 1 (Adam's step is ~lr whatever the
+    gradient, so a rate of its own is the only way to give it room)."""
+    cfg, hp, models, data, physics = setup
+    fns, (state, _) = run
+
+    def moved(scale):
+        new, _ = fns.step(state, hp.replace(alpha_lr_scale=scale), physics, data)
+        net = max(jax.tree.leaves(jax.tree.map(lambda a, b: float(jnp.max(jnp.abs(a - b))), state.cost.net, new.cost.net)))
+        return abs(float(new.cost.alpha_logit - state.cost.alpha_logit)), net
+
+    frozen, net0 = moved(0.0)
+    one, net1 = moved(1.0)
+    ten, _ = moved(10.0)
+    assert frozen == 0.0 and net0 > 0, (frozen, net0)
+    assert one > 0 and ten > 5 * one, (one, ten)
+    with pytest.raises(ValueError, match="alpha_lr_scale must be >= 0"):
+        hp.replace(alpha_lr_scale=-1.0).validate()
+
+
 @pytest.fixture(scope="module")
 def baseline(setup):
     """``baseline(algo)``: ``(models, state, metrics)`` of a one-iteration run of a baseline, trained
