@@ -53,6 +53,10 @@ def test_resume_equals_uninterrupted(run_dir, tmp_path, pendulum_demo_file):
     lines = (out / "metrics.jsonl").read_text().splitlines()
     (out / "metrics.jsonl").write_text(lines[0] + "\n")
     (out / "eval.json").unlink()
+    # a folder written before a hyperparameter was added resumes (the field read at its default)
+    resolved = json.loads((out / "config.json").read_text())
+    assert resolved["hparams"].pop("alpha_lr_scale") == 1.0
+    (out / "config.json").write_text(json.dumps(resolved))
     assert _train(out, pendulum_demo_file, "--resume", "--no-eval") == 0
     *_, step_a, state_a = load_state(run_dir)
     *_, step_b, state_b = load_state(out)
