@@ -22,12 +22,12 @@ from flax import struct
 
 from ganmpc_jax.settings import (ALGOS, CHOICES, HPARAM_KEYS, PRESETS, PRESETS_WITHOUT_OURS, STATIC_KEYS,
                                  TASKS, HParamsSpec, TrainConfig, check_physics, expert_settings, our_settings,
-                                 paper_settings, paper_table, physics_revision, physics_spec,
-                                 physics_today)
+                                 paper_settings, paper_table, paper_table_note, physics_revision,
+                                 physics_spec, physics_today)
 
 __all__ = ["ALGOS", "CHOICES", "HPARAM_KEYS", "PRESETS", "PRESETS_WITHOUT_OURS", "STATIC_KEYS", "TASKS", "HParams",
            "HParamsSpec", "TrainConfig", "check_physics", "expert_settings", "our_settings", "paper_settings",
-           "paper_table", "physics_revision", "physics_spec", "physics_today", "recorded_hparams", "resolve"]
+           "paper_table", "paper_table_note", "physics_revision", "physics_spec", "physics_today", "recorded_hparams", "resolve"]
 
 
 @struct.dataclass

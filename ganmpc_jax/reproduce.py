@@ -623,6 +623,9 @@ def write_markdown(task: str, records: list[dict], path: pathlib.Path) -> str:
     head = (f"# {task}: relative reward, ours (mean +- std over {len(any_rec.get('seeds', []))} training seeds, "
             f"{any_rec.get('episodes', '?')} evaluation episodes each) \\| the paper's\n\n"
             f"`*` ours below the paper's mean. {_devices_line(records)}, preset {any_rec.get('preset', '?')}.\n\n")
+    note = config_lib.paper_table_note(task)
+    if note:
+        head += f"{note}\n\n"
     sets = sorted({json.dumps(r.get("overrides") or {}, sort_keys=True) for r in records} - {"{}"})
     if sets:
         head += ("Settings changed from the task's defaults (`--set` / `--eval-episodes`): "

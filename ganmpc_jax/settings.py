@@ -443,6 +443,12 @@ def paper_table(task: str) -> list[dict[str, Any]]:
     return _task_file(task)["table"]["rows"]
 
 
+def paper_table_note(task: str) -> str | None:
+    """What to know before comparing ``task``'s cells with the paper's (``configs/<task>.json``'s
+    ``table.note``: where the paper's imitators may not be the bodies their labels name), or None."""
+    return _task_file(task)["table"].get("note")
+
+
 def expert_settings(task: str) -> dict[str, Any]:
     """The demonstrator's training settings of ``task`` (``configs/<task>.json``'s ``expert``)."""
     s = dict(_task_file(task)["expert"]["settings"])

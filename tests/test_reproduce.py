@@ -261,6 +261,20 @@ def test_a_variant_whose_definition_changed_is_neither_resumed_nor_current():
         assert (reproduce.cell_dir("runs", cell, cfg, hp).name != old_name) == renamed, label
 
 
+def test_a_table_says_what_the_papers_cells_may_be(tmp_path):
+    """A task file's ``table.note`` (where the paper's imitators may not be the bodies their labels
+    name) heads that table's markdown, above the cells; a table without one gets no extra paragraph."""
+    results = pathlib.Path(__file__).parents[1] / "results"
+    note = config_lib.paper_table_note("cheetah")
+    assert note and "int()" in note and "1.446" in note
+    md = reproduce.write_markdown("cheetah", json.loads((results / "cheetah.json").read_text()), tmp_path / "c.md")
+    head, cells_ = md.split("| imitator |")
+    assert note in head and note not in cells_ and (tmp_path / "c.md").read_text() == md
+    assert config_lib.paper_table_note("pendulum") is None
+    md = reproduce.write_markdown("pendulum", json.loads((results / "pendulum.json").read_text()), tmp_path / "p.md")
+    assert md.split("| imitator |")[0].count("\n\n") == 2  # the title and the legend only
+
+
 def test_a_hyperparameter_added_since_keeps_earlier_records_and_folders_at_its_default():
     """``alpha_lr_scale`` came after the committed tables: their records (no such key) are current
     and their seed folders keep their names at its default 1; another value is another cell."""
