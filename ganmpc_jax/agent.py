@@ -125,6 +125,7 @@ class MPCParams(NamedTuple):
     action_weight: jax.Array
     dyn_demo: Any = None  # the pre-trained (demonstrator's) dynamics, for stage_cost="flow"
     value: Any = None  # the occupancy value's parameters, for terminal_value > 0
+    demo_paths: Any = None  # ``(D, T+1, n)`` demonstrations' states, for track_target="nearest_demo"
 
 
 # ------------------------------------------------------------------------------ the MPC
@@ -142,6 +143,22 @@ def with_terminal_value(cost: Callable[..., jax.Array], value: Callable[[Any, ja
     return cost_fn
 
 
+def nearest_demo_path(paths: jax.Array, stats: NormStats, obs: jax.Array, horizon: int,
+                      mask: jax.Array) -> jax.Array:
+    """``(H, n)``: the ``horizon`` demonstration states that followed the demonstrator's state
+    nearest to ``obs`` (``paths (D, T+1, n)``; distance in ``stats.std`` units over the entries
+    where ``mask`` is 1; only states with ``horizon`` successors are candidates)."""
+    D, T1, n = paths.shape
+    starts = T1 - horizon
+    if starts < 1:
+        raise ValueError(f"track_target='nearest_demo' needs demonstrations longer than the horizon "
+                         f"({horizon}), got {T1} states each")
+    d = jnp.sum(mask * ((paths[:, :starts] - obs) / stats.std) ** 2, axis=-1)  # (D, starts)
+    i = jnp.argmin(d.reshape(-1))
+    r, t = i // starts, i % starts
+    return jax.lax.dynamic_slice(paths, (r, t + 1, 0), (1, horizon, n))[0]
+
+
 def make_planner(models: Models) -> Callable[..., Any]:
     """``plan(policy, obs (n,), us_guess=None, use_guess=True) -> ILQRResult``, the Learnable-MPC
     solve of one state.
@@ -150,7 +167,9 @@ def make_planner(models: Models) -> Callable[..., Any]:
     start), else the BC policy rolled out in the learned model (the paper sets
     ``a_t = pi_BC(s~_t)``). With ``stage_cost="track"`` the targets over the horizon are ``N_Psi``
     applied repeatedly from the current state (the demonstrator's predicted path), so the terminal
-    target is where the demonstrator would be ``H`` steps on. With ``stage_cost="flow"`` there is
+    target is where the demonstrator would be ``H`` steps on (``track_target="nearest_demo"``: the
+    ``H`` demonstration states after the one nearest the current state, :func:`nearest_demo_path`,
+    instead). With ``stage_cost="flow"`` there is
     no target path: the stage distance compares each planned transition with the demonstrator's
     from the same planned state (``flow_fn`` in :func:`make_models`; see
     :mod:`ganmpc_jax.models.cost`). The BC plan is the action penalty's reference
@@ -172,7 +191,9 @@ def make_planner(models: Models) -> Callable[..., Any]:
         if cfg.stage_cost == "flow":  # the flow cost reads no target: skip N_Psi's H-step path
             target = obs
         else:
-            goals = models.next_state.predict_horizon(policy.ns, obs, H)  # (H, n)
+            goals = (nearest_demo_path(policy.demo_paths, policy.obs_stats, obs, H, mask)
+                     if cfg.track_target == "nearest_demo"
+                     else models.next_state.predict_horizon(policy.ns, obs, H))  # (H, n)
             target = jnp.concatenate([obs[None], goals], axis=0)  # (H+1, n)
         action_ref = jax.lax.stop_gradient(us_bc) if cfg.action_ref == "guess" else None
         flow = jax.lax.stop_gradient((policy.dyn, policy.dyn_demo, policy.bc)) if cfg.stage_cost == "flow" else None

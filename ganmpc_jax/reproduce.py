@@ -354,6 +354,7 @@ def cell_record(cell: Cell, cfg, hp, returns, metrics: dict, demo_return: float,
 # Hyperparameters added after the first cell folders were named, with the default that keeps the
 # behaviour those had: left out of the hash at that default, so the folders keep their names.
 _ADDED_HPARAMS = {"alpha_lr_scale": 1.0}
+_ADDED_CONFIG = {"track_target": "next_state"}  # the same for static settings
 
 
 def cell_dir(runs_dir: pathlib.Path, cell: Cell, cfg, hp) -> pathlib.Path:
@@ -362,7 +363,8 @@ def cell_dir(runs_dir: pathlib.Path, cell: Cell, cfg, hp) -> pathlib.Path:
     ``vmap`` whatever it is: it changes how episodes run, not what they compute, so saved seeds
     are evaluated whichever way this machine runs faster (and folders from before keep their names)."""
     hparams = {k: v for k, v in hp.to_dict().items() if _ADDED_HPARAMS.get(k, object()) != v}
-    key = dict(config=_what_it_computes(cfg.to_dict()), hparams=hparams, physics=dict(cell.physics))
+    config = {k: v for k, v in _what_it_computes(cfg.to_dict()).items() if _ADDED_CONFIG.get(k, object()) != v}
+    key = dict(config=config, hparams=hparams, physics=dict(cell.physics))
     if cell.physics_revision != 1:  # a variant whose definition changed gets new folders (first ones keep their names)
         key["physics_revision"] = cell.physics_revision
     key = json.dumps(key, sort_keys=True)
@@ -434,7 +436,7 @@ _STATIC_NOT_READ_BY_BC = (
     "n_pre", "k_rollouts", "n_dyn", "n_mpc", "horizon", "gen_len", "dyn_hidden", "cost_hidden",
     "next_state_hidden", "disc_hidden", "activation", "ilqr_iterations", "ns_epochs", "disc_steps",
     "gen_steps", "state_mask", "cost_init_scale", "action_ref", "gen_rollout", "gen_start", "disc_input",
-    "gen_objective", "stage_cost", "mpc_guess", "ilqr_cost_tol", "ilqr_line_search", "terminal_value", "value_discount",
+    "gen_objective", "stage_cost", "track_target", "mpc_guess", "ilqr_cost_tol", "ilqr_line_search", "terminal_value", "value_discount",
     "value_bandwidth")
 
 

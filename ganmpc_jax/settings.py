@@ -38,6 +38,7 @@ CHOICES: dict[str, tuple[Any, ...]] = {
     "disc_input": ("absolute", "relative"),
     "gen_objective": ("paper", "non_saturating"),
     "stage_cost": ("track", "flow"),
+    "track_target": ("next_state", "nearest_demo"),
     "mpc_guess": ("bc", "warm"),
     "ilqr_line_search": ("parallel", "backtracking", "auto"),
     "episode_batching": ("vmap", "map"),
@@ -96,6 +97,14 @@ class TrainConfig:
         when it makes the imitator's transition look like the demonstrator's). Ours: ``track``
         by default, ``flow`` for pendulum (its ``configs`` file's ``ours``; measured there, where
         the BC-anchored ``track`` MPC stays at its BC guess: BENCHMARKS.md).
+      track_target: the ``track`` cost's target path from the current state ``s``: ``next_state``
+        (``N_Psi`` applied ``H`` times from ``s``: where the demonstrator would go from ``s``) or
+        ``nearest_demo`` (the ``H`` demonstration states that followed the demonstrator's state
+        nearest to ``s``, in the demonstrations' per-entry std units over the observed entries:
+        a path back onto the demonstrator's states from wherever the imitator is; ``N_Psi``, fitted
+        on demonstrator transitions only, is queried there off its data, and at the cheetah's broken
+        front ankle its path from the imitator's standing states asks for -0.46 m/s: BENCHMARKS.md).
+        Ours: ``next_state``; ``nearest_demo`` is an option (needs ``stage_cost="track"``).
       mpc_guess: the initial control guess of each receding-horizon solve (env rollouts, the
         evaluation, receding generator rollouts, ``load_policy``): ``bc`` (the BC policy rolled out
         in the learned model, at every step: the paper's) or ``warm`` (the previous step's plan
@@ -178,6 +187,7 @@ class TrainConfig:
     disc_input: str = "absolute"
     gen_objective: str = "paper"
     stage_cost: str = "track"
+    track_target: str = "next_state"
     mpc_guess: str = "bc"
     ilqr_cost_tol: float | None = None
     ilqr_line_search: str = "parallel"
@@ -228,6 +238,9 @@ class TrainConfig:
         if self.gen_objective != "paper" and self.algo != "gan-mpc":
             raise ValueError(f"gen_objective={self.gen_objective!r} changes the GAN's generator loss, which only "
                              f"gan-mpc has; got algo={self.algo!r}")
+        if self.track_target != "next_state" and self.stage_cost != "track":
+            raise ValueError(f"track_target={self.track_target!r} sets the track cost's targets; "
+                             f"stage_cost={self.stage_cost!r} reads none (use stage_cost='track')")
         if self.state_mask == "partial" and self.task != "cheetah":
             raise ValueError("state_mask='partial' is the paper's cheetah setting; use it with task=cheetah")
 

@@ -105,12 +105,13 @@ class TrainState:
     buffer_actions: jax.Array
     buffer_count: jax.Array
     value: Any = None  # the occupancy value (``terminal_value > 0``), fitted at init, then fixed
+    demo_paths: Any = None  # the demonstrations' states (``track_target="nearest_demo"``), fixed
 
 
 def policy_of(state: TrainState, hparams: HParams) -> MPCParams:
     return MPCParams(state.dyn, state.cost, state.bc, state.ns, state.obs_stats,
                   jnp.asarray(hparams.gamma, jnp.float32), jnp.asarray(hparams.action_weight, jnp.float32),
-                  state.dyn_demo, state.value)
+                  state.dyn_demo, state.value, state.demo_paths)
 
 
 # ------------------------------------------------------------------------- supervised fits
@@ -211,7 +212,8 @@ def init_state(key: jax.Array, models: Models, hparams: HParams, data: DemoData)
         bc=bc, ns=ns, obs_stats=obs_stats,
         buffer_obs=jnp.zeros((R, cfg.traj_len + 1, n), jnp.float32),
         buffer_actions=jnp.zeros((R, cfg.traj_len, m), jnp.float32),
-        buffer_count=jnp.int32(0), value=value)
+        buffer_count=jnp.int32(0), value=value,
+        demo_paths=data.obs if cfg.track_target == "nearest_demo" else None)
 
 
 # ------------------------------------------------------------------------ one iteration

@@ -1,4 +1,4 @@
-"""The receding-horizon agent: warm-started solves against cold ones, and the flow stage cost."""
+"""The receding-horizon agent: warm-started solves against cold ones, the flow stage cost, the targets."""
 
 import dataclasses
 
@@ -8,8 +8,10 @@ import numpy as np
 import pytest
 
 from ganmpc_jax import config as config_lib, demos, mpc
-from ganmpc_jax.agent import make_generator, make_models, make_planner, make_receding_actor, with_terminal_value
+from ganmpc_jax.agent import (make_generator, make_models, make_planner, make_receding_actor, nearest_demo_path,
+                              with_terminal_value)
 from ganmpc_jax.models.cost import CostConfig, bind_cost_params, make_cost
+from ganmpc_jax.normalize import NormStats
 from ganmpc_jax.train import demo_data, init_state, policy_of
 
 # Tiny models, a solve budget large enough to converge, and a tolerance so that converged solves stop.
@@ -96,6 +98,38 @@ def test_flow_planner_solves_with_the_learned_models(trained):
     res = jax.jit(make_planner(_models(cfg, stage_cost="flow")))(policy, data.obs[0, 3])
     assert np.all(np.isfinite(np.asarray(res.us))) and np.all(np.abs(np.asarray(res.us)) <= 1.0)
     assert float(res.cost) <= float(res.cost_init) + 1e-6
+
+
+def test_the_nearest_demo_path_follows_the_demonstration_from_the_nearest_state():
+    rng = np.random.default_rng(0)
+    paths = jnp.asarray(rng.normal(size=(3, 9, 2)), jnp.float32)
+    stats = NormStats(jnp.zeros(2), jnp.array([1.0, 10.0]))
+    H, ones = 3, jnp.ones(2)
+    for r, t in ((0, 0), (2, 5), (1, 3)):  # (2, 5): the last state that has H successors
+        got = nearest_demo_path(paths, stats, paths[r, t] + 1e-3, H, ones)
+        np.testing.assert_array_equal(got, paths[r, t + 1: t + 1 + H])
+    # The distance is in std units over the observed entries: a masked entry does not count.
+    obs = jnp.array([paths[1, 2, 0], 1e3])
+    np.testing.assert_array_equal(nearest_demo_path(paths, stats, obs, H, jnp.array([1.0, 0.0])), paths[1, 3:6])
+    # A state without H successors is never the start: from (2, 8) the path is a candidate's (t <= 5).
+    got = nearest_demo_path(paths, stats, paths[2, 8], H, ones)
+    assert any(np.array_equal(got, paths[r, t + 1: t + 1 + H]) for r in range(3) for t in range(9 - H))
+    with pytest.raises(ValueError, match="longer than the horizon"):
+        nearest_demo_path(paths, stats, paths[0, 0], 9, ones)
+
+
+def test_nearest_demo_targets_are_built_and_planned_with(trained):
+    """``track_target="nearest_demo"``: init keeps the demonstrations' states in the state and the
+    planner tracks their path; it needs the track cost."""
+    cfg, hp, data, policy = trained
+    nd = dataclasses.replace(cfg, stage_cost="track", action_ref="guess", track_target="nearest_demo")  # pendulum: flow
+    shapes = jax.eval_shape(lambda k: init_state(k, make_models(nd), hp, data), jax.random.PRNGKey(0))
+    assert shapes.demo_paths.shape == data.obs.shape
+    assert jax.eval_shape(lambda k: init_state(k, make_models(cfg), hp, data), jax.random.PRNGKey(0)).demo_paths is None
+    res = jax.jit(make_planner(make_models(nd)))(policy._replace(demo_paths=data.obs), data.obs[0, 3] + 0.01)
+    assert np.all(np.isfinite(np.asarray(res.us))) and float(res.cost) <= float(res.cost_init) + 1e-6
+    with pytest.raises(ValueError, match="track_target='nearest_demo'.*stage_cost='flow'"):
+        dataclasses.replace(cfg, stage_cost="flow", track_target="nearest_demo")
 
 
 @pytest.mark.slow  # another full compile; CI's 15 minutes keep it out of the fast step

@@ -125,14 +125,15 @@ def test_a_tiny_table_records_resumes_and_renders(tmp_path):
     hp = recs[0]["hparams"]
     assert reproduce._hparams_it_reads(hp, "gan-mpc") == hp and "polyak" not in reproduce._hparams_it_reads(hp, "bc")
     # Nor the static settings only the MPC algorithms read: BC run with every one of them changed (but the
-    # three a BC cell cannot take: state_mask is cheetah's, disc_input and gen_objective gan-mpc's) gives the same numbers, so
+    # four a BC cell cannot take: state_mask is cheetah's, disc_input and gen_objective gan-mpc's,
+    # track_target="nearest_demo" needs the stage_cost "track" changed below) gives the same numbers, so
     # a record whose config differs from today's only there is current (another bc_epochs is not: above).
     changed = dict(n_pre=2, k_rollouts=2, n_dyn=3, n_mpc=2, horizon=4, gen_len=4, dyn_hidden=(8,), cost_hidden=(8,),
                    next_state_hidden=(8,), disc_hidden=4, activation="tanh", ilqr_iterations=3, ns_epochs=2,
                    disc_steps=3, gen_steps=2, cost_init_scale=0.5, action_ref="zero", gen_rollout="receding",
                    gen_start="replay", stage_cost="flow", mpc_guess="warm", ilqr_cost_tol=1e-3,
                    ilqr_line_search="backtracking", terminal_value=1.0, value_discount=0.9, value_bandwidth=0.5)
-    assert set(changed) | {"state_mask", "disc_input", "gen_objective"} == set(reproduce._STATIC_NOT_READ_BY_BC)
+    assert set(changed) | {"state_mask", "disc_input", "gen_objective", "track_target"} == set(reproduce._STATIC_NOT_READ_BY_BC)
     alt = reproduce.reproduce("cartpole", algos=["bc"], seeds=2, out=tmp_path / "alt", preset="smoke",
                               overrides={**TINY, **changed}, variants=[rows[0]], demos=d)
     assert alt[0]["seed_means"] == pytest.approx(recs[0]["seed_means"], rel=1e-6)
