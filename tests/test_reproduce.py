@@ -256,7 +256,8 @@ def test_a_variant_whose_definition_changed_is_neither_resumed_nor_current():
         cell = reproduce.cells("cheetah", ["bc"], [label])[0]
         cfg, hp = reproduce._resolve(cell, "paper", {})
         before = {k: v for k, v in hp.to_dict().items() if k != "alpha_lr_scale"}  # as hparams were then
-        key = json.dumps(dict(config=reproduce._what_it_computes(cfg.to_dict()), hparams=before,
+        config = {k: v for k, v in reproduce._what_it_computes(cfg.to_dict()).items() if k != "track_target"}  # as then
+        key = json.dumps(dict(config=config, hparams=before,
                               physics=dict(cell.physics)), sort_keys=True)  # the folder's key under revision 1
         old_name = f"{label.replace(' ', '_')}_bc_{hashlib.sha256(key.encode()).hexdigest()[:10]}"
         assert (reproduce.cell_dir("runs", cell, cfg, hp).name != old_name) == renamed, label
@@ -287,9 +288,13 @@ def test_a_hyperparameter_added_since_keeps_earlier_records_and_folders_at_its_d
     cfg, hp = reproduce._resolve(cell, rec["preset"], rec["overrides"])
     assert reproduce._same_settings(rec, cell, len(rec["seeds"]), rec["preset"], rec["overrides"],
                                     (cfg.to_dict(), hp.to_dict()))
-    key = json.dumps(dict(config=reproduce._what_it_computes(cfg.to_dict()), hparams=rec["hparams"],
-                          physics=dict(cell.physics)), sort_keys=True)
+    assert "track_target" not in rec["config"]  # a static setting added since (session 37), the same way
+    then = {k: v for k, v in reproduce._what_it_computes(cfg.to_dict()).items() if k != "track_target"}
+    key = json.dumps(dict(config=then, hparams=rec["hparams"], physics=dict(cell.physics)), sort_keys=True)
     assert reproduce.cell_dir("runs", cell, cfg, hp).name == f"P3_gan-mpc_{hashlib.sha256(key.encode()).hexdigest()[:10]}"
+    cfg_t, hp_t = reproduce._resolve(cell, rec["preset"], dict(rec["overrides"], stage_cost="track", track_target="nearest_demo"))
+    cfg_s, hp_s = reproduce._resolve(cell, rec["preset"], dict(rec["overrides"], stage_cost="track"))
+    assert reproduce.cell_dir("runs", cell, cfg_t, hp_t) != reproduce.cell_dir("runs", cell, cfg_s, hp_s)
     over = dict(rec["overrides"], alpha_lr_scale=100.0)
     cfg2, hp2 = reproduce._resolve(cell, rec["preset"], over)
     assert hp2.alpha_lr_scale == 100.0
