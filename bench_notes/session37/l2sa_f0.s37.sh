@@ -1,6 +1,0 @@
-#!/bin/bash
-# session 37: the l2-mpc-sa M1 F0 B1 cheetah table cell (broken front ankle), this CPU, one core
-P=/work/main/.venv/bin/python
-export PYTHONPATH=/tmp/snaps/s37
-cd /work/cells
-$P -m ganmpc_jax.cli reproduce --table cheetah --algos l2-mpc-sa --variants "M1 F0 B1" --seeds 3 --out ch37_l2sa_f0 > ch37_l2sa_f0.log 2>&1
