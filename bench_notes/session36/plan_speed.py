@@ -7,7 +7,8 @@ from 100 to 900 of each, from the real state x_t (H = the run's horizon, 10):
 - real: the forward speed (rootx velocity, observation 8) at t and at t + H;
 - model: the learned dynamics rolled H steps from x_t under the actions the policy actually took;
 - plan: the MPC's own plan from x_t (a fresh solve from the BC guess), its planned speed at H;
-- target: N_Psi's H-step path from x_t (what ``stage_cost="track"`` asks the plan to reach);
+- target: N_Psi's H-step path from x_t (what ``stage_cost="track"`` asks the plan to reach), or with
+  ``track_target="nearest_demo"`` the run's own targets (the demonstration path after the nearest state);
 - BC: the BC plan's (the initial guess's) predicted speed at H.
 
 And the demonstrations' forward speed (mean over all steps) for scale. Means over the sampled
@@ -57,7 +58,10 @@ def probe(x, us):
         return s, s[V]
 
     _, bc = jax.lax.scan(bc_step, x, None, length=H)
-    target = models.next_state.predict_horizon(policy.ns, x, H)[:, V]
+    if models.config.track_target == "nearest_demo":  # the run's own targets (session 38)
+        target = agent.nearest_demo_path(policy.demo_paths, policy.obs_stats, x, H, jnp.asarray(models.mask))[:, V]
+    else:
+        target = models.next_state.predict_horizon(policy.ns, x, H)[:, V]
     planned = plan(policy, x).xs[:, V]
     return model[-1], planned[-1], target[-1], bc[-1]
 
