@@ -159,6 +159,15 @@ def nearest_demo_path(paths: jax.Array, stats: NormStats, obs: jax.Array, horizo
     return jax.lax.dynamic_slice(paths, (r, t + 1, 0), (1, horizon, n))[0]
 
 
+def track_goals(models: Models, policy: MPCParams, obs: jax.Array) -> jax.Array:
+    """``(H, n)``: the ``track`` cost's targets from ``obs`` over the horizon, by ``track_target``:
+    ``N_Psi`` applied ``H`` times, or :func:`nearest_demo_path` over ``policy.demo_paths``."""
+    H = models.config.horizon
+    if models.config.track_target == "nearest_demo":
+        return nearest_demo_path(policy.demo_paths, policy.obs_stats, obs, H, jnp.asarray(models.mask))
+    return models.next_state.predict_horizon(policy.ns, obs, H)
+
+
 def make_planner(models: Models) -> Callable[..., Any]:
     """``plan(policy, obs (n,), us_guess=None, use_guess=True) -> ILQRResult``, the Learnable-MPC
     solve of one state.
@@ -169,7 +178,7 @@ def make_planner(models: Models) -> Callable[..., Any]:
     applied repeatedly from the current state (the demonstrator's predicted path), so the terminal
     target is where the demonstrator would be ``H`` steps on (``track_target="nearest_demo"``: the
     ``H`` demonstration states after the one nearest the current state, :func:`nearest_demo_path`,
-    instead). With ``stage_cost="flow"`` there is
+    instead; both :func:`track_goals`). With ``stage_cost="flow"`` there is
     no target path: the stage distance compares each planned transition with the demonstrator's
     from the same planned state (``flow_fn`` in :func:`make_models`; see
     :mod:`ganmpc_jax.models.cost`). The BC plan is the action penalty's reference
@@ -191,10 +200,7 @@ def make_planner(models: Models) -> Callable[..., Any]:
         if cfg.stage_cost == "flow":  # the flow cost reads no target: skip N_Psi's H-step path
             target = obs
         else:
-            goals = (nearest_demo_path(policy.demo_paths, policy.obs_stats, obs, H, mask)
-                     if cfg.track_target == "nearest_demo"
-                     else models.next_state.predict_horizon(policy.ns, obs, H))  # (H, n)
-            target = jnp.concatenate([obs[None], goals], axis=0)  # (H+1, n)
+            target = jnp.concatenate([obs[None], track_goals(models, policy, obs)], axis=0)  # (H+1, n)
         action_ref = jax.lax.stop_gradient(us_bc) if cfg.action_ref == "guess" else None
         flow = jax.lax.stop_gradient((policy.dyn, policy.dyn_demo, policy.bc)) if cfg.stage_cost == "flow" else None
         cost_params = bind_cost_params(policy.cost, jax.lax.stop_gradient(target), policy.obs_stats,

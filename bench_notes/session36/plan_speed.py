@@ -58,10 +58,7 @@ def probe(x, us):
         return s, s[V]
 
     _, bc = jax.lax.scan(bc_step, x, None, length=H)
-    if models.config.track_target == "nearest_demo":  # the run's own targets (session 38)
-        target = agent.nearest_demo_path(policy.demo_paths, policy.obs_stats, x, H, jnp.asarray(models.mask))[:, V]
-    else:
-        target = models.next_state.predict_horizon(policy.ns, x, H)[:, V]
+    target = agent.track_goals(models, policy, x)[:, V]  # the run's own targets (session 38: track_target)
     planned = plan(policy, x).xs[:, V]
     return model[-1], planned[-1], target[-1], bc[-1]
 
