@@ -26,7 +26,8 @@ With a ``log`` function, a cell reports from inside its compiled call: one line 
 iteration (all seeds' means of a few metrics) and per tenth of the evaluation.
 
 ``write_markdown`` and ``write_chart`` turn the records into ``<table>.md`` (ours beside the
-paper's, marked where ours is below) and ``<table>.png``. ``merge`` gathers cells run side by side
+paper's, marked where ours is below, then GAN-MPC against each baseline row by row: ``compare_rows``)
+and ``<table>.png``. ``merge`` gathers cells run side by side
 (one ``--out`` per core or machine) into one table file.
 """
 
@@ -52,9 +53,10 @@ from ganmpc_jax.versions import versions as _versions
 from ganmpc_jax.train import compiled_eval_grid, compiled_grid, compiled_train_grid, demo_data, listening
 
 __all__ = ["ALGOS", "Cell", "cells", "label", "run_cell", "reproduce", "merge", "read_records", "write_markdown",
-           "write_chart"]
+           "write_chart", "compare_rows"]
 
 ALGOS = ("bc", "l2-mpc-sa", "l2-mpc-s", "gan-mpc", "gan-mpc-partial")
+BASELINES = ("bc", "l2-mpc-sa", "l2-mpc-s")
 
 
 def table_rows(task: str) -> list[dict]:
@@ -600,7 +602,8 @@ def _columns(task: str, records: list[dict]) -> list[str]:
 def write_markdown(task: str, records: list[dict], path: pathlib.Path) -> str:
     """``<table>.md``: per imitator and algorithm, ours (mean +- std over seeds) | paper's; a ``*``
     marks a cell where ours is below the paper's mean, ``(old settings)`` one recorded with settings
-    other than today's for that cell. Every column of the paper's table is shown, run or not."""
+    other than today's for that cell. Every column of the paper's table is shown, run or not. Below
+    it, GAN-MPC against each baseline of its row, seed for seed (``compare_rows``)."""
     algos = _columns(task, records)
     rows, stale = [], False
     devices = sorted({r.get("device", "?") for r in records})
@@ -636,8 +639,87 @@ def write_markdown(task: str, records: list[dict], path: pathlib.Path) -> str:
         head += ("`(old settings)`: made with settings other than today's defaults for that cell (a default or "
                  "the task's `ours` settings changed since); `ganmpc-jax reproduce` without `--no-resume` reruns it.\n\n")
     text = head + "| imitator | " + " | ".join(algos) + " |\n|---|" + "---|" * len(algos) + "\n" + "\n".join(rows) + "\n"
+    text += _comparison_markdown(task, records)
     pathlib.Path(path).write_text(text)
     return text
+
+
+def compare_rows(task: str, records: list[dict]) -> list[dict[str, Any]]:
+    """GAN-MPC (and, on the cheetah, its partially observed column) against each baseline of the same
+    row, seed for seed: training seed ``s`` trains every algorithm of a table from the same key, so
+    the difference of the two seed means is paired. One entry per (row, GAN algorithm, baseline)
+    where both were run: ``{label, algo, baseline, diff (mean of the per-seed differences), diffs,
+    above (how many seeds GAN's is higher), n, verdict, devices_differ}``. ``verdict`` is ``above`` (``below``) when
+    GAN's mean is higher (lower) at every seed and the mean difference exceeds the per-seed
+    differences' std (ddof 0) -- the rule this project sets before adopting an option -- ``level``
+    otherwise, and ``unpaired`` when the two cells' seeds differ (then ``diff`` is of the means).
+    ``devices_differ``: the two cells were run on different devices (the same key then gives
+    different numerics, so the pairing is looser)."""
+    out = []
+    for row in table_rows(task):
+        lab = label(task, row["physics"])
+        here = {r["algo"]: r for r in records if r["label"] == lab}
+        for algo in ("gan-mpc", "gan-mpc-partial"):
+            for base in BASELINES:
+                if algo not in here or base not in here:
+                    continue
+                g, b = here[algo], here[base]
+                devices_differ = g.get("device") != b.get("device")
+                if list(g["seeds"]) != list(b["seeds"]):
+                    out.append(dict(label=lab, algo=algo, baseline=base, diff=g["mean"] - b["mean"], diffs=None,
+                                    above=None, n=None, verdict="unpaired", devices_differ=devices_differ))
+                    continue
+                d = np.asarray(g["seed_means"], float) - np.asarray(b["seed_means"], float)
+                mean, spread, above = float(d.mean()), float(d.std()), int((d > 0).sum())
+                if above == d.size and mean > spread:
+                    verdict = "above"
+                elif np.all(d < 0) and -mean > spread:
+                    verdict = "below"
+                else:
+                    verdict = "level"
+                out.append(dict(label=lab, algo=algo, baseline=base, diff=mean, diffs=d.tolist(), above=above,
+                                n=int(d.size), verdict=verdict, devices_differ=devices_differ))
+    return out
+
+
+def _signed(x: float) -> str:
+    """``+0.013``; a difference that three decimals would show as 0 keeps its size (``-4.2e-05``)."""
+    return f"{x:+.3f}" if abs(x) >= 5e-4 or x == 0 else f"{x:+.1e}"
+
+
+def _comparison_markdown(task: str, records: list[dict]) -> str:
+    """The ``compare_rows`` section of ``<table>.md`` (empty where no row has GAN-MPC and a baseline)."""
+    found = compare_rows(task, records)
+    if not found:
+        return ""
+    bases = [b for b in BASELINES if any(c["baseline"] == b for c in found)]
+    lines = []
+    for lab in dict.fromkeys(c["label"] for c in found):
+        for algo in dict.fromkeys(c["algo"] for c in found if c["label"] == lab):
+            by = {c["baseline"]: c for c in found if c["label"] == lab and c["algo"] == algo}
+            cells_ = []
+            for b in bases:
+                c = by.get(b)
+                if c is None:
+                    cells_.append("not run")
+                elif c["verdict"] == "unpaired":
+                    cells_.append(f"{_signed(c['diff'])}, seeds differ")
+                else:
+                    cells_.append(f"{_signed(c['diff'])} ({c['above']}/{c['n']}): {c['verdict']}"
+                                  + (" [devices differ]" if c["devices_differ"] else ""))
+            lines.append(f"| {lab} | {algo} | " + " | ".join(cells_) + " |")
+    gan = [c for c in found if c["algo"] == "gan-mpc"]
+    gan_rows = list(dict.fromkeys(c["label"] for c in gan))
+    rows_all = [lab for lab in gan_rows if all(c["verdict"] == "above" for c in gan if c["label"] == lab)]
+    return ("\n## GAN-MPC against each baseline, row by row\n\n"
+            "GAN-MPC's seed mean minus the baseline's, averaged over the training seeds (each seed trains every "
+            "algorithm from the same key), and at how many seeds GAN-MPC's is higher. `above` / `below`: at every "
+            "seed and by more than the per-seed differences' std; `level` otherwise; `[devices differ]`: the two "
+            "cells ran on different devices. "
+            f"GAN-MPC is above every baseline run in {len(rows_all)} of the {len(gan_rows)} rows where it and a "
+            "baseline were run.\n\n"
+            "| imitator | algorithm | " + " | ".join(f"vs {b}" for b in bases) + " |\n|---|---|"
+            + "---|" * len(bases) + "\n" + "\n".join(lines) + "\n")
 
 
 def write_chart(task: str, records: list[dict], path: pathlib.Path) -> None:

@@ -270,7 +270,7 @@ def test_a_table_says_what_the_papers_cells_may_be(tmp_path):
     note = config_lib.paper_table_note("cheetah")
     assert note and "int()" in note and "1.446" in note
     md = reproduce.write_markdown("cheetah", json.loads((results / "cheetah.json").read_text()), tmp_path / "c.md")
-    head, cells_ = md.split("| imitator |")
+    head, cells_ = md.split("| imitator |", 1)
     assert note in head and note not in cells_ and (tmp_path / "c.md").read_text() == md
     assert config_lib.paper_table_note("pendulum") is None
     md = reproduce.write_markdown("pendulum", json.loads((results / "pendulum.json").read_text()), tmp_path / "p.md")
@@ -449,3 +449,34 @@ def test_a_run_folder_keeps_the_physics_it_was_trained_with(tmp_path, capsys):
         else:
             with pytest.raises(runs.RunError, match="trained with other settings.*physics differ"):
                 sweep.trained_points(tmp_path / ankle, [point], **kw)
+
+
+def test_gan_mpc_is_compared_with_each_baseline_seed_for_seed(tmp_path):
+    """``compare_rows``: per row, GAN-MPC's seed means minus each baseline's, paired by training seed;
+    `above` only at every seed and by more than the differences' spread, `below` likewise, else
+    `level`; cells of different seeds are not paired. The markdown says how many rows GAN-MPC wins."""
+    def rec(lab, algo, means, seeds=(0, 1, 2), device="cpu"):
+        return dict(label=lab, algo=algo, mean=float(np.mean(means)), std=float(np.std(means)),
+                    seed_means=list(means), seeds=list(seeds), device=device)
+
+    recs = [rec("P1", "gan-mpc", [0.50, 0.60, 0.70]), rec("P1", "bc", [0.40, 0.50, 0.60]),   # +0.1 at each: above
+            rec("P1", "l2-mpc-s", [0.55, 0.58, 0.69]),                                       # 2/3 above: level
+            rec("P2", "gan-mpc", [0.30, 0.30, 0.30]), rec("P2", "bc", [0.40, 0.41, 0.39]),   # -0.1 at each: below
+            rec("P2", "l2-mpc-sa", [0.20, 0.20, 0.20], seeds=(3, 4, 5)),                      # other seeds: unpaired
+            rec("P3", "gan-mpc", [0.30, 0.31, 0.32]), rec("P3", "bc", [0.10, 0.11, 0.12], device="gpu"),
+            rec("P4", "bc", [0.1, 0.1, 0.1])]                                                # no GAN-MPC: no entry
+    found = {(c["label"], c["baseline"]): c for c in reproduce.compare_rows("pendulum", recs)}
+    assert set(found) == {("P1", "bc"), ("P1", "l2-mpc-s"), ("P2", "bc"), ("P2", "l2-mpc-sa"), ("P3", "bc")}
+    assert found["P1", "bc"]["verdict"] == "above" and found["P1", "bc"]["diff"] == pytest.approx(0.1)
+    assert found["P1", "l2-mpc-s"]["verdict"] == "level" and found["P1", "l2-mpc-s"]["above"] == 2
+    assert found["P2", "bc"]["verdict"] == "below" and found["P2", "l2-mpc-sa"]["verdict"] == "unpaired"
+    assert found["P2", "l2-mpc-sa"]["diff"] == pytest.approx(0.1) and found["P3", "bc"]["devices_differ"]
+    # A steady lead smaller than its spread is level, not above.
+    shaky = [rec("P1", "gan-mpc", [0.50, 0.60, 0.70]), rec("P1", "bc", [0.49, 0.40, 0.69])]
+    assert reproduce.compare_rows("pendulum", shaky)[0]["verdict"] == "level"
+    md = reproduce.write_markdown("pendulum", recs, tmp_path / "p.md")
+    table = md.split("## GAN-MPC against each baseline, row by row")[1]
+    assert "above every baseline run in 1 of the 3 rows" in table  # P3 (bc only, won); P1 lost to l2-mpc-s's spread
+    assert "| P1 | gan-mpc | +0.100 (3/3): above | not run | -0.007 (2/3): level |" in table
+    assert "| P2 | gan-mpc | -0.100 (0/3): below | +0.100, seeds differ | not run |" in table
+    assert "[devices differ]" in table.split("| P3 |")[1] and "| P4 |" not in table
