@@ -57,6 +57,7 @@ __all__ = ["ALGOS", "Cell", "cells", "label", "run_cell", "reproduce", "merge", 
 
 ALGOS = ("bc", "l2-mpc-sa", "l2-mpc-s", "gan-mpc", "gan-mpc-partial")
 BASELINES = ("bc", "l2-mpc-sa", "l2-mpc-s")
+GAN_ALGOS = tuple(a for a in ALGOS if a not in BASELINES)  # what compare_rows sets against them
 
 
 def table_rows(task: str) -> list[dict]:
@@ -659,7 +660,7 @@ def compare_rows(task: str, records: list[dict]) -> list[dict[str, Any]]:
     for row in table_rows(task):
         lab = label(task, row["physics"])
         here = {r["algo"]: r for r in records if r["label"] == lab}
-        for algo in ("gan-mpc", "gan-mpc-partial"):
+        for algo in GAN_ALGOS:
             for base in BASELINES:
                 if algo not in here or base not in here:
                     continue
