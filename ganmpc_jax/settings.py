@@ -35,6 +35,7 @@ CHOICES: dict[str, tuple[Any, ...]] = {
     "action_ref": ("guess", "zero"),
     "gen_rollout": ("plan", "receding"),
     "gen_start": ("demo", "replay"),
+    "gen_windows": ("fixed", "fresh"),
     "disc_input": ("absolute", "relative"),
     "gen_objective": ("paper", "non_saturating"),
     "stage_cost": ("track", "flow"),
@@ -133,6 +134,12 @@ class TrainConfig:
         discriminator sees the learned MPC from the states the imitator actually visits; the
         demonstrator's windows stay the real side). ``gan-mpc`` only: the L2 baselines compare
         each generated window with the demonstrator window it started from. Ours: ``demo``.
+      gen_windows: the windows each of an iteration's ``gen_steps`` generator steps trains on:
+        ``fixed`` (one batch of B/2 windows drawn per iteration, the discriminator's, for every
+        step: Algorithm 1 read as one batch) or ``fresh`` (a new batch of B/2 demonstrator windows,
+        and their starts, for each step, as the authors' code passes over many demonstrator windows
+        per iteration; the discriminator keeps the iteration's batch). Meant with ``gen_steps`` well
+        above 10, where one batch's 64 windows would carry every step. Ours: ``fixed``.
       disc_input: what the discriminator sees of each window: ``absolute`` (the states: the
         paper's) or ``relative`` (each state minus the window's first state, so that where a window
         starts, which the generator cannot change, cannot decide the game; meant for
@@ -184,6 +191,7 @@ class TrainConfig:
     action_ref: str = "guess"
     gen_rollout: str = "plan"
     gen_start: str = "demo"
+    gen_windows: str = "fixed"
     disc_input: str = "absolute"
     gen_objective: str = "paper"
     stage_cost: str = "track"

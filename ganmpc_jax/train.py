@@ -270,23 +270,27 @@ def train_step(state: TrainState, models: Models, hparams: HParams, physics, dat
     # 3. Generator rollouts from the first states of B/2 demonstrator windows (Algorithm 1), or
     #    from B/2 states the imitator visited in the real env (``gen_start="replay"``).
     #    (The replay draw folds a constant into ``k_win`` so that ``demo`` runs keep their keys.)
-    real_states, real_actions = _demo_windows(k_win, data, B // 2, P)
-    if cfg.gen_start == "demo":
-        starts = real_states[:, 0]
-    else:
-        starts = _replay_states(jax.random.fold_in(k_win, 1), buffer_obs, count, B // 2)
+    #    ``gen_windows="fresh"`` draws a new batch for each generator step (step 5).
+    def draw(k):  # B/2 demonstrator windows (states, actions) and the generator's starts
+        real_states, real_actions = _demo_windows(k, data, B // 2, P)
+        if cfg.gen_start == "demo":
+            return real_states, real_actions, real_states[:, 0]
+        return real_states, real_actions, _replay_states(jax.random.fold_in(k, 1), buffer_obs, count, B // 2)
+
+    windows = draw(k_win)
+    real_states, real_actions, starts = windows
     generate = jax.vmap(make_generator(models), in_axes=(None, 0))
     policy = policy_of(state, hparams)
     gan_optim = losses.make_optimizer(hparams.lr, hparams.clip)
 
-    def generated(cost_params):
+    def generated(cost_params, starts):
         return generate(policy._replace(cost=cost_params), starts)
 
     if cfg.algo == "gan-mpc":
         def seen(windows):  # what the discriminator sees of a (B/2, P, n) batch of windows
             return windows - windows[:, :1] if cfg.disc_input == "relative" else windows
 
-        fake_states, _ = generated(state.cost)
+        fake_states, _ = generated(state.cost, starts)
         fake_states = jax.lax.stop_gradient(fake_states)
         chex.assert_equal_shape([fake_states, real_states])  # trace-time: (B/2, P, n) both
 
@@ -305,13 +309,14 @@ def train_step(state: TrainState, models: Models, hparams: HParams, physics, dat
         metrics.update(dm)
         state = state.replace(disc=disc, disc_opt=disc_opt)
 
-        def gen_loss(cost_params):
-            fake, _ = generated(cost_params)
+        def gen_loss(cost_params, windows):
+            fake, _ = generated(cost_params, windows[2])
             return losses.generator_loss(state.disc, seen(fake), models.discriminator,
                                          non_saturating=cfg.gen_objective == "non_saturating")
     elif cfg.algo in ("l2-mpc-s", "l2-mpc-sa"):
-        def gen_loss(cost_params):
-            fake, fake_actions = generated(cost_params)
+        def gen_loss(cost_params, windows):
+            real_states, real_actions, starts = windows
+            fake, fake_actions = generated(cost_params, starts)
             mask = jnp.asarray(models.mask)
             if cfg.algo == "l2-mpc-s":
                 return losses.l2_mpc_s_loss(fake, real_states, stats=state.obs_stats, mask=mask)
@@ -322,9 +327,10 @@ def train_step(state: TrainState, models: Models, hparams: HParams, physics, dat
         raise ValueError(f"unknown algo {cfg.algo!r}")
 
     # 5. Generator update through the MPC solutions, then Polyak mixing with the old parameters.
-    def gen_body(_, carry):
+    def gen_body(i, carry):
         cost, cost_opt, _ = carry
-        (loss, _), grads = jax.value_and_grad(gen_loss, has_aux=True)(cost)
+        batch = draw(jax.random.fold_in(k_win, 2 + i)) if cfg.gen_windows == "fresh" else windows
+        (loss, _), grads = jax.value_and_grad(gen_loss, has_aux=True)(cost, batch)
         updates, cost_opt = gan_optim.update(grads, cost_opt, cost)
         # The weight's own rate: Adam's step is ~lr whatever the gradient's size, so scale the step.
         updates = updates._replace(alpha_logit=updates.alpha_logit * hparams.alpha_lr_scale)

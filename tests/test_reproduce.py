@@ -131,7 +131,7 @@ def test_a_tiny_table_records_resumes_and_renders(tmp_path):
     changed = dict(n_pre=2, k_rollouts=2, n_dyn=3, n_mpc=2, horizon=4, gen_len=4, dyn_hidden=(8,), cost_hidden=(8,),
                    next_state_hidden=(8,), disc_hidden=4, activation="tanh", ilqr_iterations=3, ns_epochs=2,
                    disc_steps=3, gen_steps=2, cost_init_scale=0.5, action_ref="zero", gen_rollout="receding",
-                   gen_start="replay", stage_cost="flow", mpc_guess="warm", ilqr_cost_tol=1e-3,
+                   gen_start="replay", gen_windows="fresh", stage_cost="flow", mpc_guess="warm", ilqr_cost_tol=1e-3,
                    ilqr_line_search="backtracking", terminal_value=1.0, value_discount=0.9, value_bandwidth=0.5)
     assert set(changed) | {"state_mask", "disc_input", "gen_objective", "track_target"} == set(reproduce._STATIC_NOT_READ_BY_BC)
     alt = reproduce.reproduce("cartpole", algos=["bc"], seeds=2, out=tmp_path / "alt", preset="smoke",

@@ -197,6 +197,34 @@ def test_partial_state_mask_is_the_papers_cheetah_table():
         config_lib.resolve("pendulum", "gan-mpc", "smoke", {"state_mask": "partial"})
 
 
+def test_fresh_generator_windows_change_the_generator_step_only(setup, run):
+    """``gen_windows="fresh"``: each generator step trains on its own batch of demonstrator windows,
+    so the cost ends elsewhere than with the iteration's one batch, while the rollouts, the dynamics
+    and the discriminator (which keep the iteration's batch) come out the same; the L2 baselines'
+    step traces with it too."""
+    cfg, hp, models, data, physics = setup
+    fns, (state, _) = run
+    assert cfg.gen_windows == "fixed" and cfg.gen_steps >= 2
+    fresh_cfg, _ = config_lib.resolve("pendulum", "gan-mpc", "smoke", dict(TINY, lr=1e-3, gen_windows="fresh"))
+    fixed, _ = fns.step(state, hp, physics, data)
+    fresh, _ = compiled(make_models(fresh_cfg)).step(state, hp, physics, data)
+
+    def gap(a, b):
+        return max(float(np.max(np.abs(np.asarray(x) - np.asarray(y)))) for x, y in
+                   zip(jax.tree.leaves(a), jax.tree.leaves(b)))
+
+    assert gap(fixed.buffer_obs, fresh.buffer_obs) == 0
+    assert gap(fixed.dyn, fresh.dyn) < 1e-6 and gap(fixed.disc, fresh.disc) < 1e-6
+    assert gap(fixed.cost, fresh.cost) > 1e-5
+    l2_cfg, _ = config_lib.resolve("pendulum", "l2-mpc-sa", "smoke", dict(TINY, gen_windows="fresh"))
+    l2 = compiled(make_models(l2_cfg))
+    l2_state = jax.eval_shape(l2.init, jax.random.PRNGKey(0), hp, data)
+    l2_next, _ = jax.eval_shape(l2.step, l2_state, hp, physics, data)
+    assert jax.tree.structure(l2_next.cost) == jax.tree.structure(l2_state.cost)
+    with pytest.raises(ValueError, match="gen_windows must be one of"):
+        config_lib.resolve("pendulum", "gan-mpc", "smoke", {"gen_windows": "all"})
+
+
 def test_replay_starts_come_from_the_filled_rollouts_only():
     """``gen_start="replay"``: every start is a state of one of the first ``count`` rollouts."""
     from ganmpc_jax.train import _replay_states
