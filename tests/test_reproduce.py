@@ -288,13 +288,16 @@ def test_a_hyperparameter_added_since_keeps_earlier_records_and_folders_at_its_d
     cfg, hp = reproduce._resolve(cell, rec["preset"], rec["overrides"])
     assert reproduce._same_settings(rec, cell, len(rec["seeds"]), rec["preset"], rec["overrides"],
                                     (cfg.to_dict(), hp.to_dict()))
-    assert "track_target" not in rec["config"]  # a static setting added since (session 37), the same way
-    then = {k: v for k, v in reproduce._what_it_computes(cfg.to_dict()).items() if k != "track_target"}
+    # static settings added since (track_target, session 37; gen_windows, session 40), the same way
+    assert "track_target" not in rec["config"] and "gen_windows" not in rec["config"]
+    then = {k: v for k, v in reproduce._what_it_computes(cfg.to_dict()).items() if k not in ("track_target", "gen_windows")}
     key = json.dumps(dict(config=then, hparams=rec["hparams"], physics=dict(cell.physics)), sort_keys=True)
     assert reproduce.cell_dir("runs", cell, cfg, hp).name == f"P3_gan-mpc_{hashlib.sha256(key.encode()).hexdigest()[:10]}"
     cfg_t, hp_t = reproduce._resolve(cell, rec["preset"], dict(rec["overrides"], stage_cost="track", track_target="nearest_demo"))
     cfg_s, hp_s = reproduce._resolve(cell, rec["preset"], dict(rec["overrides"], stage_cost="track"))
     assert reproduce.cell_dir("runs", cell, cfg_t, hp_t) != reproduce.cell_dir("runs", cell, cfg_s, hp_s)
+    cfg_f, hp_f = reproduce._resolve(cell, rec["preset"], dict(rec["overrides"], gen_windows="fresh"))
+    assert reproduce.cell_dir("runs", cell, cfg_f, hp_f) != reproduce.cell_dir("runs", cell, cfg, hp)
     over = dict(rec["overrides"], alpha_lr_scale=100.0)
     cfg2, hp2 = reproduce._resolve(cell, rec["preset"], over)
     assert hp2.alpha_lr_scale == 100.0
