@@ -256,7 +256,8 @@ def test_a_variant_whose_definition_changed_is_neither_resumed_nor_current():
         cell = reproduce.cells("cheetah", ["bc"], [label])[0]
         cfg, hp = reproduce._resolve(cell, "paper", {})
         before = {k: v for k, v in hp.to_dict().items() if k != "alpha_lr_scale"}  # as hparams were then
-        config = {k: v for k, v in reproduce._what_it_computes(cfg.to_dict()).items() if k != "track_target"}  # as then
+        config = {k: v for k, v in reproduce._what_it_computes(cfg.to_dict()).items()
+                  if k not in ("track_target", "gen_windows")}  # as then
         key = json.dumps(dict(config=config, hparams=before,
                               physics=dict(cell.physics)), sort_keys=True)  # the folder's key under revision 1
         old_name = f"{label.replace(' ', '_')}_bc_{hashlib.sha256(key.encode()).hexdigest()[:10]}"
@@ -290,7 +291,8 @@ def test_a_hyperparameter_added_since_keeps_earlier_records_and_folders_at_its_d
                                     (cfg.to_dict(), hp.to_dict()))
     # static settings added since (track_target, session 37; gen_windows, session 40), the same way
     assert "track_target" not in rec["config"] and "gen_windows" not in rec["config"]
-    then = {k: v for k, v in reproduce._what_it_computes(cfg.to_dict()).items() if k not in ("track_target", "gen_windows")}
+    then = {k: v for k, v in reproduce._what_it_computes(cfg.to_dict()).items()
+            if k not in ("track_target", "gen_windows")}
     key = json.dumps(dict(config=then, hparams=rec["hparams"], physics=dict(cell.physics)), sort_keys=True)
     assert reproduce.cell_dir("runs", cell, cfg, hp).name == f"P3_gan-mpc_{hashlib.sha256(key.encode()).hexdigest()[:10]}"
     cfg_t, hp_t = reproduce._resolve(cell, rec["preset"], dict(rec["overrides"], stage_cost="track", track_target="nearest_demo"))
