@@ -278,7 +278,7 @@ def train_step(state: TrainState, models: Models, hparams: HParams, physics, dat
         return real_states, real_actions, _replay_states(jax.random.fold_in(k, 1), buffer_obs, count, B // 2)
 
     windows = draw(k_win)
-    real_states, real_actions, starts = windows
+    real_states, _, starts = windows
     generate = jax.vmap(make_generator(models), in_axes=(None, 0))
     policy = policy_of(state, hparams)
     gan_optim = losses.make_optimizer(hparams.lr, hparams.clip)
