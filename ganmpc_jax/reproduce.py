@@ -119,7 +119,7 @@ class CellProgress:
     seed, into one log line per training iteration and per evaluation piece, written when every
     seed has reported it."""
 
-    SHOWN = ("rollout_return", "dyn_loss", "disc_accuracy", "gen_loss", "cost_alpha")
+    SHOWN = ("rollout_return", "dyn_loss", "dyn_heldout_h", "disc_accuracy", "gen_loss", "cost_alpha")
 
     def __init__(self, name: str, seeds: int, iterations: int, log: Callable[[str], None]):
         self.name, self.seeds, self.iterations, self.log = name, seeds, iterations, log

@@ -140,6 +140,30 @@ def _transitions(obs, actions, idx_flat, L):
     return losses.Transitions(obs[r, t], actions[r, t], obs[r, t + 1])
 
 
+def dynamics_error(model, params, obs, actions, horizon: int):
+    """The dynamics model's error on rollouts ``obs (R, L+1, n)``, ``actions (R, L, m)``.
+
+    Returns ``(one_step, open_loop)``: the one-step loss in the units of ``dyn_loss`` (normalised
+    delta MSE) over every transition, and the open-loop error after ``horizon`` steps (the MPC's
+    lookahead): from every ``horizon``-th state, the model rolled ``horizon`` steps with the recorded
+    actions, RMS of its last state's gap to the real one in units of the observation std.
+    """
+    R, L = actions.shape[:2]
+    n, m = obs.shape[-1], actions.shape[-1]
+    one_step, _ = losses.dynamics_loss(params, losses.Transitions(
+        obs[:, :-1].reshape(-1, n), actions.reshape(-1, m), obs[:, 1:].reshape(-1, n)), model)
+    H = min(horizon, L)
+    starts = jnp.arange(0, L - H + 1, H)  # (S,), static length
+    steps = starts[:, None] + jnp.arange(H)[None]  # (S, H)
+
+    def step(x, u):
+        return model.apply(params, x, u), None
+
+    last, _ = jax.lax.scan(step, obs[:, starts], jnp.moveaxis(actions[:, steps], 2, 0))
+    gap = (last - obs[:, starts + H]) / params.stats.obs.std
+    return one_step, jnp.sqrt(jnp.mean(gap ** 2))
+
+
 def _steps_per_epoch(num_samples, batch):
     return (num_samples + batch - 1) // batch
 
@@ -254,6 +278,9 @@ def train_step(state: TrainState, models: Models, hparams: HParams, physics, dat
     buffer_actions = jax.lax.dynamic_update_slice_in_dim(state.buffer_actions, actions, at, axis=0)
     count = at + K
     metrics["rollout_return"] = rewards.sum(axis=1).mean()
+    #    The model's error on these rollouts before it is fitted on them: held-out imitator data.
+    metrics["dyn_heldout"], metrics["dyn_heldout_h"] = dynamics_error(
+        models.dynamics, state.dyn, obs, actions, cfg.horizon)
 
     # 2. Dynamics fine-tuning: n_dyn epochs over the filled part of the replay set.
     filled = count * L

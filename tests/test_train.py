@@ -8,7 +8,7 @@ import pytest
 
 from ganmpc_jax import config as config_lib, demos, envs, losses
 from ganmpc_jax.agent import make_models
-from ganmpc_jax.train import compiled, demo_data, train
+from ganmpc_jax.train import compiled, demo_data, dynamics_error, train
 
 TINY = dict(num_demos=4, traj_len=20, n_pre=1, n_dyn=1, n_mpc=2, horizon=3, gen_len=3, batch_size=4,
             dyn_hidden=(16, 16), cost_hidden=(16, 16), policy_hidden=(16,), next_state_hidden=(16,),
@@ -42,7 +42,8 @@ def test_two_iterations_give_finite_metrics_and_fill_the_replay_set(setup, run):
     _, (state, metrics) = run
     assert int(state.iteration) == cfg.n_mpc
     assert int(state.buffer_count) == cfg.n_mpc * cfg.k_rollouts
-    for name in ("rollout_return", "dyn_loss", "disc_loss", "disc_r1", "gen_loss", "cost_alpha"):
+    for name in ("rollout_return", "dyn_loss", "dyn_heldout", "dyn_heldout_h", "disc_loss", "disc_r1",
+                 "gen_loss", "cost_alpha"):
         assert metrics[name].shape == (cfg.n_mpc,), name
         assert np.all(np.isfinite(metrics[name])), (name, metrics[name])
     # The replay set holds real env transitions: no row of zeros left in the filled part.
@@ -51,6 +52,29 @@ def test_two_iterations_give_finite_metrics_and_fill_the_replay_set(setup, run):
     fresh = setup[2].cost.init(jax.random.split(jax.random.PRNGKey(0), 9)[6])
     moved = jax.tree.map(lambda a, b: float(jnp.max(jnp.abs(a - b))), fresh, state.cost)
     assert max(jax.tree.leaves(moved)) > 0
+
+
+def test_dynamics_error_is_zero_on_the_models_own_rollouts_and_sees_a_late_gap(setup, run):
+    """Rollouts made by the model itself have no error (catches a step misaligned with its action);
+    a gap at one state shows in the open-loop error only where a window ends on it."""
+    models = setup[2]
+    _, (state, _) = run
+    m, L, H = state.buffer_actions.shape[-1], 12, 3
+    actions = jax.random.uniform(jax.random.PRNGKey(3), (2, L, m), minval=-1.0, maxval=1.0)
+
+    def step(x, u):
+        x = models.dynamics.apply(state.dyn, x, u)
+        return x, x
+
+    x0 = jnp.tile(jnp.asarray(state.buffer_obs[0, 0]), (2, 1))
+    _, xs = jax.lax.scan(step, x0, jnp.moveaxis(actions, 1, 0))
+    obs = jnp.concatenate([x0[:, None], jnp.moveaxis(xs, 0, 1)], axis=1)  # (2, L+1, n)
+    one, multi = dynamics_error(models.dynamics, state.dyn, obs, actions, H)
+    assert float(one) < 1e-8 and float(multi) < 1e-5, (one, multi)
+    off = obs.at[:, 2].add(1.0)  # not a window's last state (those are 3, 6, 9, 12)
+    assert float(dynamics_error(models.dynamics, state.dyn, off, actions, H)[1]) < 1e-5
+    one, multi = dynamics_error(models.dynamics, state.dyn, obs.at[:, 6].add(1.0), actions, H)
+    assert float(one) > 0 and float(multi) > 0.1, (one, multi)
 
 
 def test_discriminator_loss_falls_on_fixed_data(setup, run):
