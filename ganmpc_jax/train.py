@@ -149,9 +149,7 @@ def dynamics_error(model, params, obs, actions, horizon: int):
     actions, RMS of its last state's gap to the real one in units of the observation std.
     """
     R, L = actions.shape[:2]
-    n, m = obs.shape[-1], actions.shape[-1]
-    one_step, _ = losses.dynamics_loss(params, losses.Transitions(
-        obs[:, :-1].reshape(-1, n), actions.reshape(-1, m), obs[:, 1:].reshape(-1, n)), model)
+    one_step, _ = losses.dynamics_loss(params, _transitions(obs, actions, jnp.arange(R * L), L), model)
     H = min(horizon, L)
     starts = jnp.arange(0, L - H + 1, H)  # (S,), static length
     steps = starts[:, None] + jnp.arange(H)[None]  # (S, H)
