@@ -14,6 +14,9 @@ from ganmpc_jax import cli, config as config_lib, demos, evaluate, reproduce, ru
 TINY = dict(num_demos=4, traj_len=20, n_pre=1, n_dyn=1, n_mpc=1, horizon=3, gen_len=3, batch_size=4,
             dyn_hidden=(16, 16), cost_hidden=(16, 16), policy_hidden=(16,), next_state_hidden=(16,),
             disc_hidden=8, ilqr_iterations=2, bc_epochs=1, ns_epochs=1, eval_episodes=3, eval_len=10)
+# Static settings added since the first records (track_target, session 37; gen_windows, session 40),
+# listed here rather than read from reproduce._ADDED_CONFIG so that a key forgotten there fails.
+STATIC_ADDED_SINCE = ("track_target", "gen_windows")
 
 
 def test_relative_reward_and_eval_seeds():
@@ -257,7 +260,7 @@ def test_a_variant_whose_definition_changed_is_neither_resumed_nor_current():
         cfg, hp = reproduce._resolve(cell, "paper", {})
         before = {k: v for k, v in hp.to_dict().items() if k != "alpha_lr_scale"}  # as hparams were then
         config = {k: v for k, v in reproduce._what_it_computes(cfg.to_dict()).items()
-                  if k not in ("track_target", "gen_windows")}  # as then
+                  if k not in STATIC_ADDED_SINCE}  # as then
         key = json.dumps(dict(config=config, hparams=before,
                               physics=dict(cell.physics)), sort_keys=True)  # the folder's key under revision 1
         old_name = f"{label.replace(' ', '_')}_bc_{hashlib.sha256(key.encode()).hexdigest()[:10]}"
@@ -289,10 +292,9 @@ def test_a_hyperparameter_added_since_keeps_earlier_records_and_folders_at_its_d
     cfg, hp = reproduce._resolve(cell, rec["preset"], rec["overrides"])
     assert reproduce._same_settings(rec, cell, len(rec["seeds"]), rec["preset"], rec["overrides"],
                                     (cfg.to_dict(), hp.to_dict()))
-    # static settings added since (track_target, session 37; gen_windows, session 40), the same way
-    assert "track_target" not in rec["config"] and "gen_windows" not in rec["config"]
+    assert not set(STATIC_ADDED_SINCE) & set(rec["config"])  # static settings added since, the same way
     then = {k: v for k, v in reproduce._what_it_computes(cfg.to_dict()).items()
-            if k not in ("track_target", "gen_windows")}
+            if k not in STATIC_ADDED_SINCE}
     key = json.dumps(dict(config=then, hparams=rec["hparams"], physics=dict(cell.physics)), sort_keys=True)
     assert reproduce.cell_dir("runs", cell, cfg, hp).name == f"P3_gan-mpc_{hashlib.sha256(key.encode()).hexdigest()[:10]}"
     cfg_t, hp_t = reproduce._resolve(cell, rec["preset"], dict(rec["overrides"], stage_cost="track", track_target="nearest_demo"))
