@@ -289,6 +289,10 @@ def train_step(state: TrainState, models: Models, hparams: HParams, physics, dat
         lambda k: _transitions(buffer_obs, buffer_actions, jax.random.randint(k, (B,), 0, filled), L),
         k_dyn, cfg.n_dyn * _steps_per_epoch(filled, B))
     metrics["dyn_loss"] = dyn_loss
+    #    The fitted model's error on the same new episodes, now part of its training data: against
+    #    dyn_heldout, what the fit learnt of them; against the next iteration's dyn_heldout, how far
+    #    that carries to episodes it has not seen.
+    metrics["dyn_fitted"], metrics["dyn_fitted_h"] = dynamics_error(models.dynamics, dyn, obs, actions, cfg.horizon)
     state = state.replace(dyn=dyn, dyn_opt=dyn_opt, buffer_obs=buffer_obs,
                           buffer_actions=buffer_actions, buffer_count=count)
 

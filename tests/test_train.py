@@ -42,7 +42,8 @@ def test_two_iterations_give_finite_metrics_and_fill_the_replay_set(setup, run):
     _, (state, metrics) = run
     assert int(state.iteration) == cfg.n_mpc
     assert int(state.buffer_count) == cfg.n_mpc * cfg.k_rollouts
-    for name in ("rollout_return", "dyn_loss", "dyn_heldout", "dyn_heldout_h", "disc_loss", "disc_r1",
+    for name in ("rollout_return", "dyn_loss", "dyn_heldout", "dyn_heldout_h", "dyn_fitted",
+                 "dyn_fitted_h", "disc_loss", "disc_r1",
                  "gen_loss", "cost_alpha"):
         assert metrics[name].shape == (cfg.n_mpc,), name
         assert np.all(np.isfinite(metrics[name])), (name, metrics[name])
@@ -75,6 +76,18 @@ def test_dynamics_error_is_zero_on_the_models_own_rollouts_and_sees_a_late_gap(s
     assert float(dynamics_error(models.dynamics, state.dyn, off, actions, H)[1]) < 1e-5
     one, multi = dynamics_error(models.dynamics, state.dyn, obs.at[:, 6].add(1.0), actions, H)
     assert float(one) > 0 and float(multi) > 0.1, (one, multi)
+
+
+def test_dyn_fitted_is_the_fitted_models_error_on_the_iterations_own_episodes(setup, run):
+    """dyn_fitted reads the model after the fit (the final state's, for the last iteration) on the
+    episodes the iteration added; dyn_heldout read the same episodes before the fit."""
+    cfg, _, models, _, _ = setup
+    _, (state, metrics) = run
+    count, K = int(state.buffer_count), cfg.k_rollouts
+    obs, actions = state.buffer_obs[count - K:count], state.buffer_actions[count - K:count]
+    one, multi = dynamics_error(models.dynamics, state.dyn, obs, actions, cfg.horizon)
+    np.testing.assert_allclose([metrics["dyn_fitted"][-1], metrics["dyn_fitted_h"][-1]], [one, multi], rtol=1e-5)
+    assert float(metrics["dyn_fitted"][-1]) != float(metrics["dyn_heldout"][-1])
 
 
 def test_discriminator_loss_falls_on_fixed_data(setup, run):
