@@ -22,10 +22,13 @@ Pre-training is the library's in every recipe (Adam at lr_dyn); a recipe with it
 (wd, lr3e-4) starts the fine-tuning with a fresh state of it, the others carry Adam's state on.
 
 Usage:
-  python bin/dyn_fit_probe.py RUN_DIR [--recipes default,demomix,...] [--out FILE.json]
+  python bin/dyn_fit_probe.py RUN_DIR [--recipes default,demomix,...] [--keys K] [--out FILE.json]
 
-Prints one row per recipe: the means over iterations 2..R of the held-out one-step error
-(`dyn_loss` units) and 10-step open-loop error (observation stds), and per iteration.
+Prints one row per recipe and key: the means over iterations 2..R of the held-out one-step error
+(`dyn_loss` units) and 10-step open-loop error (observation stds), the one-step error's median (one
+episode unlike the others can dominate the mean), and the 10-step error per iteration. `--keys K`
+repeats every recipe with K keys (key 0 is the run's own; key k > 0 folds k into it), so that a
+recipe's gain can be set against what the keys alone change on the same episodes.
 """
 
 from __future__ import annotations
@@ -91,7 +94,7 @@ def _ensemble_error(models, params_list, obs, actions, horizon):
     return one, jnp.sqrt(jnp.mean(gap ** 2))
 
 
-def probe(run_dir: str, recipes, log=print):
+def probe(run_dir: str, recipes, log=print, n_keys: int = 1):
     resolved, models, hparams, _, data, step, state = runs.load_state(run_dir)
     cfg = models.config
     R = int(state.buffer_count)
@@ -100,10 +103,12 @@ def probe(run_dir: str, recipes, log=print):
     obs_all, act_all = state.buffer_obs[:R], state.buffer_actions[:R]
     L, B, H = cfg.traj_len, cfg.batch_size, cfg.horizon
     seed = int(resolved.get("seed", 0))
-    key0 = jax.random.PRNGKey(seed)
     N = data.actions.shape[0]
     out = {}
-    for recipe in recipes:
+    for recipe, k_index in [(r, k) for r in recipes for k in range(n_keys)]:
+        key0 = jax.random.PRNGKey(seed)
+        if k_index:
+            key0 = jax.random.fold_in(key0, 1000 + k_index)
         t0 = time.time()
         optim = _optimizer(recipe, hparams)
         keys = jax.random.split(jax.random.fold_in(key0, 7), 5 if recipe == "ens5" else 1)
@@ -143,10 +148,12 @@ def probe(run_dir: str, recipes, log=print):
             members = [fit(d, op, jax.random.fold_in(keys[j], 100 + i), jnp.int32(i + 1))[:2]
                        for j, (d, op) in enumerate(members)]
         one = np.array([r[0] for r in rows]); hh = np.array([r[1] for r in rows])
-        out[recipe] = {"heldout": one.tolist(), "heldout_h": hh.tolist(),
-                       "mean_heldout_2": float(one[1:].mean()), "mean_heldout_h_2": float(hh[1:].mean()),
-                       "wall_s": round(time.time() - t0, 1)}
-        log(f"{recipe:9s} iterations 2-{R}: heldout {one[1:].mean():.4f}  heldout_h {hh[1:].mean():.3f}   "
+        name = recipe if n_keys == 1 else f"{recipe}/key{k_index}"
+        out[name] = {"recipe": recipe, "key": k_index, "heldout": one.tolist(), "heldout_h": hh.tolist(),
+                     "mean_heldout_2": float(one[1:].mean()), "median_heldout_2": float(np.median(one[1:])),
+                     "mean_heldout_h_2": float(hh[1:].mean()), "wall_s": round(time.time() - t0, 1)}
+        log(f"{name:14s} iterations 2-{R}: heldout {one[1:].mean():.4f} (median {np.median(one[1:]):.4f})  "
+            f"heldout_h {hh[1:].mean():.3f}   "
             f"per iteration h: {' '.join(f'{v:.2f}' for v in hh)}  ({time.time() - t0:.0f} s)")
     return {"run": str(run_dir), "checkpoint": step, "episodes": R, "recipes": out,
             "recorded_dyn_heldout_h": _recorded(run_dir)}
@@ -164,13 +171,16 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("run_dir")
     ap.add_argument("--recipes", default=",".join(ALL))
+    ap.add_argument("--keys", type=int, default=1, help="keys per recipe (default 1: the run's own)")
     ap.add_argument("--out")
     args = ap.parse_args(argv)
     recipes = [r for r in args.recipes.split(",") if r]
     bad = [r for r in recipes if r not in ALL]
     if bad:
         ap.error(f"unknown recipe(s) {bad}; allowed: {', '.join(ALL)}")
-    res = probe(args.run_dir, recipes)
+    if args.keys < 1:
+        ap.error(f"--keys {args.keys}: must be at least 1")
+    res = probe(args.run_dir, recipes, n_keys=args.keys)
     rec = res["recorded_dyn_heldout_h"]
     if rec:
         print("the run's own dyn_heldout_h:", " ".join(f"{v:.2f}" for v in rec))

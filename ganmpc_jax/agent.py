@@ -77,7 +77,7 @@ def _make_models_cached(config: TrainConfig) -> Models:
 
 def _build_models(config: TrainConfig, env) -> Models:
     n, m = env.observation_size, env.action_size
-    dynamics = make_dynamics(DynamicsConfig(n, m, config.dyn_hidden, config.activation))
+    dynamics = make_dynamics(DynamicsConfig(n, m, config.dyn_hidden, config.activation, config.dyn_ensemble))
     next_state = make_next_state(NextStateConfig(n, config.next_state_hidden))
 
     policy = make_policy(PolicyConfig(n, m, config.policy_hidden))

@@ -162,12 +162,21 @@ def dynamics_loss(
     Returns:
       ``(loss, metrics)``; ``loss = mean_{i,j} (target_ij - pred_ij)^2`` with
       ``target = (s' - s - mean_dx) / std_dx``; metrics ``dynamics_loss`` and
-      ``dynamics_raw_mse`` (MSE of the next state in raw units).
+      ``dynamics_raw_mse`` (MSE of the next state in raw units). An ensemble
+      (``model.config.ensemble > 1``) is fitted member by member: the loss is the mean of
+      the members' losses (each member's gradient is its own loss's, over ``E``), and
+      ``dynamics_raw_mse`` is the ensemble's mean prediction's.
     """
     delta_stats = jax.lax.stop_gradient(params.stats.delta)
-    pred = model.normalized_delta(params, batch.obs, batch.action)
     target = normalize(delta_stats, batch.next_obs - batch.obs)
-    loss = _weighted_mean(jnp.mean((pred - target) ** 2, axis=-1), weights)
+    if getattr(getattr(model, "config", None), "ensemble", 1) > 1:
+        members = model.member_deltas(params, batch.obs, batch.action)
+        per_member = jax.vmap(lambda p: _weighted_mean(jnp.mean((p - target) ** 2, axis=-1), weights))(members)
+        loss = jnp.mean(per_member)
+        pred = jnp.mean(members, axis=0)
+    else:
+        pred = model.normalized_delta(params, batch.obs, batch.action)
+        loss = _weighted_mean(jnp.mean((pred - target) ** 2, axis=-1), weights)
     raw_pred = batch.obs + pred * delta_stats.std + delta_stats.mean
     raw = _weighted_mean(jnp.mean((raw_pred - batch.next_obs) ** 2, axis=-1), weights)
     return loss, {"dynamics_loss": loss, "dynamics_raw_mse": jax.lax.stop_gradient(raw)}

@@ -357,7 +357,7 @@ def cell_record(cell: Cell, cfg, hp, returns, metrics: dict, demo_return: float,
 # Hyperparameters added after the first cell folders were named, with the default that keeps the
 # behaviour those had: left out of the hash at that default, so the folders keep their names.
 _ADDED_HPARAMS = {"alpha_lr_scale": 1.0}
-_ADDED_CONFIG = {"track_target": "next_state", "gen_windows": "fixed"}  # the same for static settings
+_ADDED_CONFIG = {"track_target": "next_state", "gen_windows": "fixed", "dyn_ensemble": 1}  # the same for static settings
 
 
 def cell_dir(runs_dir: pathlib.Path, cell: Cell, cfg, hp) -> pathlib.Path:
@@ -436,7 +436,7 @@ _NOT_READ_BY_BC = ("lr", "r1", "polyak", "gamma", "action_weight", "alpha_lr_sca
 # A changed default of one of these (say pendulum's n_dyn) leaves the task's BC cells current.
 # Tested: a BC cell run with every one of these changed gives the same numbers.
 _STATIC_NOT_READ_BY_BC = (
-    "n_pre", "k_rollouts", "n_dyn", "n_mpc", "horizon", "gen_len", "dyn_hidden", "cost_hidden",
+    "n_pre", "k_rollouts", "n_dyn", "dyn_ensemble", "n_mpc", "horizon", "gen_len", "dyn_hidden", "cost_hidden",
     "next_state_hidden", "disc_hidden", "activation", "ilqr_iterations", "ns_epochs", "disc_steps",
     "gen_steps", "state_mask", "cost_init_scale", "action_ref", "gen_rollout", "gen_start", "gen_windows", "disc_input",
     "gen_objective", "stage_cost", "track_target", "mpc_guess", "ilqr_cost_tol", "ilqr_line_search", "terminal_value", "value_discount",

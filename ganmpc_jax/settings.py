@@ -68,6 +68,12 @@ class TrainConfig:
       k_rollouts: imitator rollouts in the real env per iteration (paper: K = 1).
       n_dyn: dynamics fine-tuning epochs per iteration (paper: 2, cheetah 5; cartpole ours: 20, its
         configs file's ``ours``: with 2 the closed loop swings from one iteration to the next).
+      dyn_ensemble: how many dynamics networks predict together (the mean of their normalised
+        deltas), each from its own initial key and fitted with its own loss on the same batches
+        (:mod:`ganmpc_jax.models.dynamics`). 1, the paper's single model, is the default. Ours,
+        beyond the paper, an option: on one cheetah run's episodes 5 networks cut the model's
+        10-step error on each new episode by ~15% (BENCHMARKS.md, session 44), unmeasured in
+        closed loop; the MPC then evaluates 5 networks per step.
       n_mpc: training iterations (paper: 10, cheetah 20).
       horizon: MPC planning horizon H (paper: 10).
       gen_len: generator rollout length P (paper: 10).
@@ -169,6 +175,7 @@ class TrainConfig:
     n_pre: int = 2
     k_rollouts: int = 1
     n_dyn: int = 2
+    dyn_ensemble: int = 1
     n_mpc: int = 10
     horizon: int = 10
     gen_len: int = 10

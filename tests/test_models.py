@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from ganmpc_jax import models
+from ganmpc_jax.losses import Transitions, dynamics_loss
 from ganmpc_jax.models import (
     CostConfig,
     DiscriminatorConfig,
@@ -162,6 +163,34 @@ def test_dynamics_jacobian_matches_finite_differences():
 
         fx, fd = jacobian_and_fd(x, u, params)
         np.testing.assert_allclose(fx, fd, rtol=1e-6, atol=1e-8)
+
+
+def test_dynamics_ensemble_is_the_mean_of_its_members_each_fitted_by_its_own_loss():
+    """E = 3: member e is the single network initialised from split(key, 3)[e]; the model predicts
+    their mean normalised delta; the loss is the members' mean loss, so each member's gradient is
+    its own loss's over E."""
+    single, _ = _init(make_dynamics, DynamicsConfig(N, M, hidden=SMALL))
+    model = make_dynamics(DynamicsConfig(N, M, hidden=SMALL, ensemble=3))
+    key = jax.random.key(4)
+    params = model.init(key)
+    members = [single.init(k) for k in jax.random.split(key, 3)]
+    assert params.net["params"]["out"]["kernel"].shape == (3,) + members[0].net["params"]["out"]["kernel"].shape
+    xs = jax.random.normal(jax.random.key(5), (6, N))
+    us = jax.random.normal(jax.random.key(6), (6, M))
+    each = jnp.stack([single.normalized_delta(p, xs, us) for p in members])
+    np.testing.assert_allclose(model.member_deltas(params, xs, us), each, rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(model.normalized_delta(params, xs, us), each.mean(0), rtol=1e-5, atol=1e-6)
+    assert model.dynamics(xs[0], us[0], 0, params).shape == (N,)
+    batch = Transitions(xs, us, xs + 0.1 * jnp.sin(xs))
+    loss, _ = dynamics_loss(params, batch, model)
+    solo = [dynamics_loss(p, batch, single)[0] for p in members]
+    np.testing.assert_allclose(loss, np.mean(solo), rtol=1e-5)
+    grads = jax.grad(lambda p: dynamics_loss(p, batch, model)[0])(params)
+    solo_grad = jax.grad(lambda p: dynamics_loss(p, batch, single)[0])(members[1])
+    np.testing.assert_allclose(grads.net["params"]["out"]["kernel"][1], solo_grad.net["params"]["out"]["kernel"] / 3,
+                               rtol=1e-4, atol=1e-7)
+    with pytest.raises(ValueError, match="ensemble"):
+        DynamicsConfig(N, M, ensemble=0)
 
 
 def test_bad_config_gives_one_clear_error():

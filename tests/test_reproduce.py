@@ -14,9 +14,10 @@ from ganmpc_jax import cli, config as config_lib, demos, evaluate, reproduce, ru
 TINY = dict(num_demos=4, traj_len=20, n_pre=1, n_dyn=1, n_mpc=1, horizon=3, gen_len=3, batch_size=4,
             dyn_hidden=(16, 16), cost_hidden=(16, 16), policy_hidden=(16,), next_state_hidden=(16,),
             disc_hidden=8, ilqr_iterations=2, bc_epochs=1, ns_epochs=1, eval_episodes=3, eval_len=10)
-# Static settings added since the first records (track_target, session 37; gen_windows, session 40),
-# listed here rather than read from reproduce._ADDED_CONFIG so that a key forgotten there fails.
-STATIC_ADDED_SINCE = ("track_target", "gen_windows")
+# Static settings added since the first records (track_target, session 37; gen_windows, session 40;
+# dyn_ensemble, session 44), listed here rather than read from reproduce._ADDED_CONFIG so that a key
+# forgotten there fails.
+STATIC_ADDED_SINCE = ("track_target", "gen_windows", "dyn_ensemble")
 
 
 def test_relative_reward_and_eval_seeds():
@@ -131,7 +132,7 @@ def test_a_tiny_table_records_resumes_and_renders(tmp_path):
     # four a BC cell cannot take: state_mask is cheetah's, disc_input and gen_objective gan-mpc's,
     # track_target="nearest_demo" needs the stage_cost "track" changed below) gives the same numbers, so
     # a record whose config differs from today's only there is current (another bc_epochs is not: above).
-    changed = dict(n_pre=2, k_rollouts=2, n_dyn=3, n_mpc=2, horizon=4, gen_len=4, dyn_hidden=(8,), cost_hidden=(8,),
+    changed = dict(n_pre=2, k_rollouts=2, n_dyn=3, dyn_ensemble=2, n_mpc=2, horizon=4, gen_len=4, dyn_hidden=(8,), cost_hidden=(8,),
                    next_state_hidden=(8,), disc_hidden=4, activation="tanh", ilqr_iterations=3, ns_epochs=2,
                    disc_steps=3, gen_steps=2, cost_init_scale=0.5, action_ref="zero", gen_rollout="receding",
                    gen_start="replay", gen_windows="fresh", stage_cost="flow", mpc_guess="warm", ilqr_cost_tol=1e-3,
@@ -302,6 +303,8 @@ def test_a_hyperparameter_added_since_keeps_earlier_records_and_folders_at_its_d
     assert reproduce.cell_dir("runs", cell, cfg_t, hp_t) != reproduce.cell_dir("runs", cell, cfg_s, hp_s)
     cfg_f, hp_f = reproduce._resolve(cell, rec["preset"], dict(rec["overrides"], gen_windows="fresh"))
     assert reproduce.cell_dir("runs", cell, cfg_f, hp_f) != reproduce.cell_dir("runs", cell, cfg, hp)
+    cfg_e, hp_e = reproduce._resolve(cell, rec["preset"], dict(rec["overrides"], dyn_ensemble=5))
+    assert reproduce.cell_dir("runs", cell, cfg_e, hp_e) != reproduce.cell_dir("runs", cell, cfg, hp)
     over = dict(rec["overrides"], alpha_lr_scale=100.0)
     cfg2, hp2 = reproduce._resolve(cell, rec["preset"], over)
     assert hp2.alpha_lr_scale == 100.0

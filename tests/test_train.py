@@ -262,6 +262,20 @@ def test_fresh_generator_windows_change_the_generator_step_only(setup, run):
         config_lib.resolve("pendulum", "gan-mpc", "smoke", {"gen_windows": "all"})
 
 
+def test_a_dynamics_ensemble_traces_through_init_and_step(setup):
+    """``dyn_ensemble=3``: the training state's dynamics carry a member axis through pre-training
+    and an iteration (traced only: the ensemble's numbers are tests/test_models.py's)."""
+    _, hp, _, data, physics = setup
+    cfg, _ = config_lib.resolve("pendulum", "l2-mpc-s", "smoke", dict(TINY, dyn_ensemble=3))
+    fns = compiled(make_models(cfg))
+    state = jax.eval_shape(fns.init, jax.random.PRNGKey(0), hp, data)
+    after, metrics = jax.eval_shape(fns.step, state, hp, physics, data)
+    assert after.dyn.net["params"]["out"]["kernel"].shape == (3, 16, 3)
+    assert metrics["dyn_heldout_h"].shape == ()
+    with pytest.raises(ValueError, match="dyn_ensemble must be a positive integer"):
+        config_lib.resolve("pendulum", "gan-mpc", "smoke", {"dyn_ensemble": 0})
+
+
 def test_replay_starts_come_from_the_filled_rollouts_only():
     """``gen_start="replay"``: every start is a state of one of the first ``count`` rollouts."""
     from ganmpc_jax.train import _replay_states

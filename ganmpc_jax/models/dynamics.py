@@ -24,6 +24,10 @@ Choices the paper leaves open, and why:
     so a loss's gradient with respect to ``params.stats`` is exactly zero and Adam
     leaves them where they are. Refitting them mid-training would change the
     function the network has learned.
+  * **An ensemble, optionally** (``DynamicsConfig.ensemble``; the paper has one model):
+    ``E`` networks from ``E`` initial keys, each fitted to the same batches with its own loss,
+    and the model's prediction is the mean of their normalised deltas. ``E = 1`` (the default)
+    is the single network, with the parameters' structure of before (no member axis).
   * **Activation**: ReLU as in the paper (``DynamicsConfig.activation``); ReLU's
     second derivative is zero, so the dynamics contribute no curvature to iLQR
     (it is Gauss-Newton iLQR in any case) -- ``"swish"`` or ``"tanh"`` make the
@@ -67,16 +71,20 @@ class DynamicsConfig:
       hidden: hidden-layer widths; the paper's table says 4 layers of 200.
       activation: hidden activation, ``"relu"`` (paper) | ``"swish"`` | ``"tanh"``
         | ``"elu"`` | ``"softplus"``.
+      ensemble: ``E``, how many networks predict together (their mean); 1 (the paper's, the
+        default) is one network. ``E > 1`` stacks the members' variables on a leading axis.
     """
 
     obs_dim: int
     action_dim: int
     hidden: tuple[int, ...] = (200, 200, 200, 200)
     activation: str = "relu"
+    ensemble: int = 1
 
     def __post_init__(self) -> None:
         check_dim(self.obs_dim, "DynamicsConfig.obs_dim")
         check_dim(self.action_dim, "DynamicsConfig.action_dim")
+        check_dim(self.ensemble, "DynamicsConfig.ensemble")
         check_hidden(self.hidden, "DynamicsConfig.hidden")
         check_activation(self.activation, "DynamicsConfig.activation")
 
@@ -105,7 +113,10 @@ class DynamicsModel(NamedTuple):
       dynamics: ``dynamics(x (n,), u (m,), t, params) -> (n,)``, the iLQR callback;
         ``t`` is ignored (the model is time-invariant).
       normalized_delta: ``normalized_delta(params, obs, action) -> (..., n)``, the
-        raw network output, i.e. the predicted ``(x' - x - mean_dx) / std_dx``.
+        raw network output, i.e. the predicted ``(x' - x - mean_dx) / std_dx`` (an
+        ensemble's: the members' mean).
+      member_deltas: ``member_deltas(params, obs, action) -> (E, ..., n)``, each member's
+        ``normalized_delta`` (``E = 1``: the one network's, with a leading axis of 1).
     """
 
     config: DynamicsConfig
@@ -113,6 +124,7 @@ class DynamicsModel(NamedTuple):
     apply: Callable[[DynamicsParams, jax.Array, jax.Array], jax.Array]
     dynamics: Callable[[jax.Array, jax.Array, jax.Array, DynamicsParams], jax.Array]
     normalized_delta: Callable[[DynamicsParams, jax.Array, jax.Array], jax.Array]
+    member_deltas: Callable[[DynamicsParams, jax.Array, jax.Array], jax.Array]
 
 
 def make_dynamics(config: DynamicsConfig) -> DynamicsModel:
@@ -125,19 +137,33 @@ def make_dynamics(config: DynamicsConfig) -> DynamicsModel:
       A :class:`DynamicsModel`.
     """
     net = MLP(hidden=config.hidden, out=config.obs_dim, activation=config.activation)
-    n, m = config.obs_dim, config.action_dim
+    n, m, E = config.obs_dim, config.action_dim, config.ensemble
 
     def init(key: jax.Array, stats: TransitionStats | None = None) -> DynamicsParams:
-        """Glorot-uniform weights; ``stats`` defaults to the identity."""
+        """Glorot-uniform weights (an ensemble: member ``e`` from ``split(key, E)[e]``);
+        ``stats`` defaults to the identity."""
         if stats is None:
             stats = identity_transition_stats(n)
-        variables = net.init(key, jnp.zeros((n + m,), jnp.float32))
+        x0 = jnp.zeros((n + m,), jnp.float32)
+        if E == 1:
+            variables = net.init(key, x0)
+        else:
+            variables = jax.vmap(lambda k: net.init(k, x0))(jax.random.split(key, E))
         return DynamicsParams(net=variables, stats=stats)
 
-    def normalized_delta(params: DynamicsParams, obs: jax.Array, action: jax.Array) -> jax.Array:
+    def member_deltas(params: DynamicsParams, obs: jax.Array, action: jax.Array) -> jax.Array:
         stats = jax.lax.stop_gradient(params.stats)
-        z = normalize(stats.obs, obs)
-        return net.apply(params.net, jnp.concatenate([z, action], axis=-1))
+        z = jnp.concatenate([normalize(stats.obs, obs), action], axis=-1)
+        if E == 1:
+            return net.apply(params.net, z)[None]
+        return jax.vmap(lambda v: net.apply(v, z))(params.net)
+
+    def normalized_delta(params: DynamicsParams, obs: jax.Array, action: jax.Array) -> jax.Array:
+        if E == 1:
+            stats = jax.lax.stop_gradient(params.stats)
+            z = normalize(stats.obs, obs)
+            return net.apply(params.net, jnp.concatenate([z, action], axis=-1))
+        return jnp.mean(member_deltas(params, obs, action), axis=0)
 
     def apply(params: DynamicsParams, obs: jax.Array, action: jax.Array) -> jax.Array:
         stats = jax.lax.stop_gradient(params.stats)
@@ -153,4 +179,5 @@ def make_dynamics(config: DynamicsConfig) -> DynamicsModel:
         apply=apply,
         dynamics=dynamics,
         normalized_delta=normalized_delta,
+        member_deltas=member_deltas,
     )
