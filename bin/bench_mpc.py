@@ -9,6 +9,7 @@ planner's static settings (``mpc_guess``, ``ilqr_cost_tol``, ``ilqr_line_search`
 
     python bin/bench_mpc.py runs/p3 --episodes 16
     python bin/bench_mpc.py fresh:pendulum:pole_mass=3 --length 200
+    python bin/bench_mpc.py fresh:cheetah:torso_mass=2:dyn_ensemble=5 --episodes 4 --length 50 --variants bc:none:parallel
     python bin/bench_mpc.py runs/p3 --variants bc:none:parallel,warm:1e-4:backtracking --json out.json
     python bin/bench_mpc.py runs/p3 --episodes 48 --length 150 --variants bc:none:parallel:vmap,bc:none:parallel:map
 """
@@ -30,7 +31,8 @@ import numpy as np
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("run_dir", help="a run folder, or 'fresh:TASK:KEY=VALUE' for a policy just initialised "
-                   "(Algorithm 1's pre-training, seed 100, preset paper), e.g. fresh:pendulum:pole_mass=3")
+                   "(Algorithm 1's pre-training, seed 100, preset paper), e.g. fresh:pendulum:pole_mass=3; a KEY that is "
+                   "an integer static setting (dyn_ensemble=5) sets it instead of the physics")
     p.add_argument("--episodes", type=int, default=16)
     p.add_argument("--length", type=int, default=1000)
     p.add_argument("--seed", type=int, default=500_000, help="evaluation key (default: a tuning key, apart "
@@ -52,10 +54,13 @@ def main(argv=None) -> int:
         from ganmpc_jax.train import demo_data
 
         _, task, *kv = args.run_dir.split(":")
-        cfg0, hparams = config_lib.resolve(task, "gan-mpc", "paper")
+        pairs = [x.split("=", 1) for x in kv]
+        static = {f.name: f.type for f in dataclasses.fields(config_lib.TrainConfig)}
+        settings = {k: int(v) for k, v in pairs if k in static}  # integer static settings, e.g. dyn_ensemble=5
+        cfg0, hparams = config_lib.resolve(task, "gan-mpc", "paper", settings)
         models0 = make_models(cfg0)
         data = demo_data(demos_lib.load(task), cfg0)
-        physics = envs.physics_params(task, **{k: float(v) for k, v in (x.split("=") for x in kv)})
+        physics = envs.physics_params(task, **{k: float(v) for k, v in pairs if k not in static})
         step, state = 0, compiled(models0).init(jax.random.PRNGKey(100), hparams, data)
     else:
         _, models0, hparams, physics, data, step, state = load_state(args.run_dir)

@@ -14,6 +14,8 @@ Recipes (`--recipes`, comma separated):
   demomix     the same steps, each batch half replay, half demonstrator transitions
   wd          decoupled weight decay 1e-2 (AdamW), otherwise default
   ens5        five models (pre-trained from five keys), each fitted as default; the mean predicts
+  ens5lib     the library's `dyn_ensemble=5` (one model of five members, every member fitted on the
+              same batches by one Adam with the gradient clip over all five), otherwise default
   epochs20    20 epochs a fit instead of n_dyn
   lr3e-4      learning rate 3e-4, otherwise default
   noise       Gaussian input noise (0.1 std of the normalised observation) on every fine-tuning batch
@@ -34,6 +36,7 @@ recipe's gain can be set against what the keys alone change on the same episodes
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import pathlib
 import sys
@@ -45,8 +48,9 @@ import numpy as np
 import optax
 
 from ganmpc_jax import losses, runs, train
+from ganmpc_jax.models.dynamics import make_dynamics
 
-ALL = ("default", "demomix", "wd", "ens5", "epochs20", "lr3e-4", "noise")
+ALL = ("default", "demomix", "wd", "ens5", "ens5lib", "epochs20", "lr3e-4", "noise")
 
 
 def _optimizer(recipe: str, hparams):
@@ -57,7 +61,7 @@ def _optimizer(recipe: str, hparams):
     return optax.chain(optax.clip_by_global_norm(clip), optax.adam(lr))
 
 
-def _pretrain(models, data, cfg, key, optim):
+def _pretrain(dyn_model, data, cfg, key, optim):
     """The run's dynamics pre-training on the demonstrator's transitions (train.init_state's)."""
     N, L = data.actions.shape[:2]
     n = data.obs.shape[-1]
@@ -66,12 +70,12 @@ def _pretrain(models, data, cfg, key, optim):
     from ganmpc_jax.normalize import fit_transition_stats
     stats = fit_transition_stats(obs_flat, next_flat)
     k_dyn, k_fit = jax.random.split(key)
-    dyn = models.dynamics.init(k_dyn, stats)
+    dyn = dyn_model.init(k_dyn, stats)
     opt = optim.init(dyn)
     B = cfg.batch_size
     count = N * L
     steps = cfg.n_pre * train._steps_per_epoch(count, B)
-    dyn, opt, _ = train._fit(lambda p, b: losses.dynamics_loss(p, b, models.dynamics), dyn, optim, opt,
+    dyn, opt, _ = train._fit(lambda p, b: losses.dynamics_loss(p, b, dyn_model), dyn, optim, opt,
                              lambda k: train._transitions(data.obs, data.actions, jax.random.randint(k, (B,), 0, count), L),
                              k_fit, steps)
     return dyn, opt
@@ -112,7 +116,10 @@ def probe(run_dir: str, recipes, log=print, n_keys: int = 1):
         t0 = time.time()
         optim = _optimizer(recipe, hparams)
         keys = jax.random.split(jax.random.fold_in(key0, 7), 5 if recipe == "ens5" else 1)
-        members = [_pretrain(models, data, cfg, k, _optimizer("default", hparams)) for k in keys]
+        dyn_model = models.dynamics
+        if recipe == "ens5lib":
+            dyn_model = make_dynamics(dataclasses.replace(models.dynamics.config, ensemble=5))
+        members = [_pretrain(dyn_model, data, cfg, k, _optimizer("default", hparams)) for k in keys]
         if recipe in ("wd", "lr3e-4"):
             members = [(d, optim.init(d)) for d, _ in members]
         epochs = 20 if recipe == "epochs20" else cfg.n_dyn
@@ -133,10 +140,10 @@ def probe(run_dir: str, recipes, log=print, n_keys: int = 1):
                     batch = batch._replace(obs=batch.obs + 0.1 * std * jax.random.normal(k3, batch.obs.shape))
                 return batch
 
-            return train._fit(lambda p, b: losses.dynamics_loss(p, b, models.dynamics), dyn, optim, opt, sample, key,
+            return train._fit(lambda p, b: losses.dynamics_loss(p, b, dyn_model), dyn, optim, opt, sample, key,
                               epochs * train._steps_per_epoch(filled, B))
 
-        err = jax.jit(lambda p, o, a: train.dynamics_error(models.dynamics, p, o, a, H))
+        err = jax.jit(lambda p, o, a: train.dynamics_error(dyn_model, p, o, a, H))
         rows = []
         for i in range(R):
             o, a = obs_all[i:i + 1], act_all[i:i + 1]
