@@ -71,9 +71,9 @@ class TrainConfig:
       dyn_ensemble: how many dynamics networks predict together (the mean of their normalised
         deltas), each from its own initial key and fitted with its own loss on the same batches
         (:mod:`ganmpc_jax.models.dynamics`). 1, the paper's single model, is the default. Ours,
-        beyond the paper, an option: on one cheetah run's episodes 5 networks cut the model's
-        10-step error on each new episode by ~15% (BENCHMARKS.md, session 44), unmeasured in
-        closed loop; the MPC then evaluates 5 networks per step.
+        beyond the paper, an option: on two cheetah runs' episodes 5 networks cut the model's
+        10-step error on each new episode by ~15% (BENCHMARKS.md, session 44); in closed loop
+        only a one-seed pilot so far. The MPC then costs ~2.4x a step.
       n_mpc: training iterations (paper: 10, cheetah 20).
       horizon: MPC planning horizon H (paper: 10).
       gen_len: generator rollout length P (paper: 10).
