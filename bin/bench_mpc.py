@@ -55,7 +55,7 @@ def main(argv=None) -> int:
 
         _, task, *kv = args.run_dir.split(":")
         pairs = [x.split("=", 1) for x in kv]
-        static = {f.name: f.type for f in dataclasses.fields(config_lib.TrainConfig)}
+        static = {f.name for f in dataclasses.fields(config_lib.TrainConfig)}
         settings = {k: int(v) for k, v in pairs if k in static}  # integer static settings, e.g. dyn_ensemble=5
         cfg0, hparams = config_lib.resolve(task, "gan-mpc", "paper", settings)
         models0 = make_models(cfg0)

@@ -169,7 +169,7 @@ def dynamics_loss(
     """
     delta_stats = jax.lax.stop_gradient(params.stats.delta)
     target = normalize(delta_stats, batch.next_obs - batch.obs)
-    if getattr(getattr(model, "config", None), "ensemble", 1) > 1:
+    if model.config.ensemble > 1:
         members = model.member_deltas(params, batch.obs, batch.action)
         per_member = jax.vmap(lambda p: _weighted_mean(jnp.mean((p - target) ** 2, axis=-1), weights))(members)
         loss = jnp.mean(per_member)

@@ -159,11 +159,8 @@ def make_dynamics(config: DynamicsConfig) -> DynamicsModel:
         return jax.vmap(lambda v: net.apply(v, z))(params.net)
 
     def normalized_delta(params: DynamicsParams, obs: jax.Array, action: jax.Array) -> jax.Array:
-        if E == 1:
-            stats = jax.lax.stop_gradient(params.stats)
-            z = normalize(stats.obs, obs)
-            return net.apply(params.net, jnp.concatenate([z, action], axis=-1))
-        return jnp.mean(member_deltas(params, obs, action), axis=0)
+        deltas = member_deltas(params, obs, action)
+        return deltas[0] if E == 1 else jnp.mean(deltas, axis=0)
 
     def apply(params: DynamicsParams, obs: jax.Array, action: jax.Array) -> jax.Array:
         stats = jax.lax.stop_gradient(params.stats)
