@@ -82,20 +82,14 @@ def _pretrain(dyn_model, data, cfg, key, optim):
 
 
 def _ensemble_error(models, params_list, obs, actions, horizon):
-    """train.dynamics_error for the mean of several models' predictions."""
-    R, L = actions.shape[:2]
-    mean_apply = lambda x, u: jnp.mean(jnp.stack([models.dynamics.apply(p, x, u) for p in params_list]), axis=0)
-    x, u, x1 = obs[:, :-1].reshape(-1, obs.shape[-1]), actions.reshape(-1, actions.shape[-1]), obs[:, 1:].reshape(-1, obs.shape[-1])
-    d = params_list[0].stats.delta
-    pred = (mean_apply(x, u) - x - d.mean) / d.std
-    target = (x1 - x - d.mean) / d.std
-    one = jnp.mean((pred - target) ** 2)
-    H = min(horizon, L)
-    starts = jnp.arange(0, L - H + 1, H)
-    steps = starts[:, None] + jnp.arange(H)[None]
-    last, _ = jax.lax.scan(lambda xx, uu: (mean_apply(xx, uu), None), obs[:, starts], jnp.moveaxis(actions[:, steps], 2, 0))
-    gap = (last - obs[:, starts + H]) / params_list[0].stats.obs.std
-    return one, jnp.sqrt(jnp.mean(gap ** 2))
+    """train.dynamics_error of the mean of several single models' predictions: their networks
+    stacked on a member axis make one model of ``len(params_list)`` members (models/dynamics.py),
+    whose prediction is that mean. The members share the normaliser statistics (the run's)."""
+    if len(params_list) == 1:
+        return train.dynamics_error(models.dynamics, params_list[0], obs, actions, horizon)
+    ens = make_dynamics(dataclasses.replace(models.dynamics.config, ensemble=len(params_list)))
+    stacked = params_list[0]._replace(net=jax.tree.map(lambda *a: jnp.stack(a), *[p.net for p in params_list]))
+    return train.dynamics_error(ens, stacked, obs, actions, horizon)
 
 
 def probe(run_dir: str, recipes, log=print, n_keys: int = 1):

@@ -40,7 +40,7 @@ from flax import struct
 from ganmpc_jax import losses
 from ganmpc_jax.agent import Models, MPCParams, env_rollouts, make_episode_chunks, make_generator
 from ganmpc_jax.config import HParams, TrainConfig
-from ganmpc_jax.normalize import NormStats, fit_stats, fit_transition_stats
+from ganmpc_jax.normalize import NormStats, fit_stats, fit_transition_stats, normalize
 
 
 # ----------------------------------------------------------------------------------- data
@@ -143,13 +143,20 @@ def _transitions(obs, actions, idx_flat, L):
 def dynamics_error(model, params, obs, actions, horizon: int):
     """The dynamics model's error on rollouts ``obs (R, L+1, n)``, ``actions (R, L, m)``.
 
-    Returns ``(one_step, open_loop)``: the one-step loss in the units of ``dyn_loss`` (normalised
+    Returns ``(one_step, open_loop)``: the one-step error in the units of ``dyn_loss`` (normalised
     delta MSE) over every transition, and the open-loop error after ``horizon`` steps (the MPC's
     lookahead): from every ``horizon``-th state, the model rolled ``horizon`` steps with the recorded
-    actions, RMS of its last state's gap to the real one in units of the observation std.
+    actions, RMS of its last state's gap to the real one in units of the observation std. Both are
+    the prediction's, the MPC's model: an ensemble's one-step error is its mean prediction's, not the
+    mean of its members' losses that ``dyn_loss`` fits (by Jensen's inequality never larger).
     """
     R, L = actions.shape[:2]
-    one_step, _ = losses.dynamics_loss(params, _transitions(obs, actions, jnp.arange(R * L), L), model)
+    batch = _transitions(obs, actions, jnp.arange(R * L), L)
+    if model.config.ensemble > 1:
+        target = normalize(jax.lax.stop_gradient(params.stats.delta), batch.next_obs - batch.obs)
+        one_step = jnp.mean((model.normalized_delta(params, batch.obs, batch.action) - target) ** 2)
+    else:  # the same number, as dyn_loss computes it
+        one_step, _ = losses.dynamics_loss(params, batch, model)
     H = min(horizon, L)
     starts = jnp.arange(0, L - H + 1, H)  # (S,), static length
     steps = starts[:, None] + jnp.arange(H)[None]  # (S, H)

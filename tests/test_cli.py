@@ -234,3 +234,47 @@ def test_help_says_what_each_float_allows_and_each_tasks_own_default():
     assert "(>= 0; default 0; ours: pendulum 10)" in text
     assert "(> 0; default 0.3)" in text  # --value-bandwidth
     assert "ours: pendulum flow)" in text  # --stage-cost: a string choice
+
+
+def _bin_script(name):
+    import importlib.util
+    import pathlib
+
+    spec = importlib.util.spec_from_file_location(name, pathlib.Path(__file__).parents[1] / "bin" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_dyn_fit_probe_measures_independent_members_by_their_mean_prediction(run_dir, capsys):
+    """``bin/dyn_fit_probe.py``'s independent members are measured as the library's ensemble is
+    (``train.dynamics_error`` of their mean prediction): two equal members are the one model, two
+    unequal ones have a one-step error below their own errors' mean (Jensen); a recipe it does not
+    know is one line naming the allowed ones."""
+    from ganmpc_jax import train
+
+    probe = _bin_script("dyn_fit_probe")
+    _, models, _, _, _, _, state = load_state(run_dir)
+    obs, actions, H = state.buffer_obs[:1], state.buffer_actions[:1], models.config.horizon
+    one = np.asarray(train.dynamics_error(models.dynamics, state.dyn, obs, actions, H))
+    np.testing.assert_allclose(probe._ensemble_error(models, [state.dyn, state.dyn], obs, actions, H), one, rtol=1e-5)
+    other = state.dyn._replace(net=jax.tree.map(lambda w: 0.5 * w, state.dyn.net))
+    two = float(probe._ensemble_error(models, [state.dyn, other], obs, actions, H)[0])
+    alone = float(train.dynamics_error(models.dynamics, other, obs, actions, H)[0])
+    assert two < (float(one[0]) + alone) / 2 and abs(alone - float(one[0])) > 1e-6
+    with pytest.raises(SystemExit) as err:
+        probe.main([str(run_dir), "--recipes", "default,bagging"])
+    assert err.value.code == 2 and "unknown recipe(s) ['bagging']; allowed: default, demomix" in capsys.readouterr().err
+
+
+def test_dyn_fit_probe_replays_a_runs_fits_episode_by_episode(run_dir):
+    """Every recipe measures each episode of the run's replay set before fitting on it: recipes
+    that share the pre-training agree on the first episode and part after their first fits."""
+    probe = _bin_script("dyn_fit_probe")
+    res = probe.probe(str(run_dir), ["default", "demomix", "ens5"], log=lambda s: None)
+    rec = res["recipes"]
+    assert res["episodes"] >= 2 and set(rec) == {"default", "demomix", "ens5"}
+    assert all(np.isfinite(rec[r]["heldout"]).all() and np.isfinite(rec[r]["heldout_h"]).all() for r in rec)
+    assert rec["default"]["heldout"][0] == rec["demomix"]["heldout"][0]  # the same model, unfitted on replay
+    assert rec["default"]["heldout"][1:] != rec["demomix"]["heldout"][1:]  # fitted on other batches
+    assert rec["ens5"]["heldout"][0] != rec["default"]["heldout"][0]  # five pre-trained members
