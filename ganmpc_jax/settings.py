@@ -72,8 +72,9 @@ class TrainConfig:
         deltas), each from its own initial key and fitted with its own loss on the same batches
         (:mod:`ganmpc_jax.models.dynamics`). 1, the paper's single model, is the default. Ours,
         beyond the paper, an option: on two cheetah runs' episodes 5 networks cut the model's
-        10-step error on each new episode by ~15% (BENCHMARKS.md, session 44); in closed loop
-        only a one-seed pilot so far. The MPC then costs ~2.4x a step.
+        10-step error on each new episode by ~15% (BENCHMARKS.md, session 44), but in closed loop
+        (GAN-MPC M2 F1 B0, training seeds 100-102) the reward was level with one network's:
+        0.083 against 0.081, higher at 2 of 3 seeds (session 45). The MPC then costs ~2.4x a step.
       n_mpc: training iterations (paper: 10, cheetah 20).
       horizon: MPC planning horizon H (paper: 10).
       gen_len: generator rollout length P (paper: 10).
