@@ -37,6 +37,14 @@ learned term makes, and how far the plans move from their start state with and w
 the GAN (or L2) cost training has not changed a decision.
 
     python bin/diagnose.py --learned-effect runs/p4
+
+``--learned-ablation RUN_DIR`` asks the same in closed loop: it evaluates the trained policy and the
+same policy with the learned term removed (as above) on the same ``--episodes`` x ``--length``
+episodes of the run's imitator (evaluation key ``500_000 + the run's seed``, a tuning key apart from
+the tables' evaluation seeds), and reports both relative rewards (where the demonstrator's return
+over ``--length`` steps is positive) and the per-episode differences of return.
+
+    python bin/diagnose.py --learned-ablation runs/cheetah_gan-mpc_s100 --episodes 8
 """
 
 from __future__ import annotations
@@ -207,6 +215,35 @@ def learned_effect(run_dir, num_states, seed=0, step=None):
     print(json.dumps(out), flush=True)
 
 
+def learned_ablation(run_dir, episodes, length, step=None):
+    """Closed-loop returns of a trained MPC run with and without its learned term, paired by episode."""
+    from ganmpc_jax.models import without_learned_term
+    from ganmpc_jax.runs import load_state
+
+    resolved, models, hparams, physics_params, data, step, state = load_state(run_dir, step)
+    if models.config.algo == "bc":
+        raise SystemExit(f"{run_dir}: a bc run has no learned cost; --learned-ablation needs an MPC run")
+    policy = policy_of(state, hparams)
+    seed = int(resolved.get("seed", 0))
+    key = jax.random.PRNGKey(500_000 + seed)
+    demo_ret = float(data.demo_return)
+    evaluate = compiled(models).evaluate
+    out = {"run": str(run_dir), "checkpoint": step, "algo": models.config.algo, "seed": seed,
+           "eval_key": 500_000 + seed, "episodes": episodes, "length": length,
+           "alpha": float(jax.nn.sigmoid(policy.cost.alpha_logit))}
+    returns = {}
+    for name, pol in (("trained", policy), ("without_learned", policy._replace(cost=without_learned_term(policy.cost)))):
+        t0 = time.time()
+        returns[name] = np.asarray(evaluate(key, pol, physics_params, episodes, length), np.float64)
+        out[name] = dict(relative=float(returns[name].mean() / demo_ret) if demo_ret > 0 else None,
+                         returns=returns[name].round(1).tolist(), wall_s=round(time.time() - t0, 1))
+    diff = returns["trained"] - returns["without_learned"]  # returns, paired by episode
+    out["trained_minus_without"] = dict(mean_return=float(diff.mean()), std_return=float(diff.std()),
+                                        relative=float(diff.mean() / demo_ret) if demo_ret > 0 else None,
+                                        episodes_higher=int((diff > 0).sum()), episodes_lower=int((diff < 0).sum()))
+    print(json.dumps(out), flush=True)
+
+
 class Pretrained(NamedTuple):
     config: Any
     hparams: Any
@@ -247,9 +284,13 @@ def main():
     p.add_argument("--learned-effect", metavar="RUN_DIR",
                    help="measure how much a trained run's learned terminal term changes its MPC's plans")
     p.add_argument("--probe-states", type=int, default=256, help="states planned from by --learned-effect")
-    p.add_argument("--step", type=int, default=None, help="checkpoint of --learned-effect (default: the newest)")
+    p.add_argument("--step", type=int, default=None, help="checkpoint of --learned-effect / --learned-ablation (default: the newest)")
     p.add_argument("--probe-r1", type=float, default=0.0, help="R1 weight of the probe's discriminator (training: 1)")
+    p.add_argument("--learned-ablation", metavar="RUN_DIR",
+                   help="evaluate a trained run with and without its learned terminal term on the same episodes")
     args = p.parse_args()
+    if args.learned_ablation:
+        return learned_ablation(args.learned_ablation, args.episodes, args.length, step=args.step)
     if args.learned_effect:
         return learned_effect(args.learned_effect, args.probe_states, step=args.step)
     if args.disc_probe:

@@ -278,3 +278,29 @@ def test_dyn_fit_probe_replays_a_runs_fits_episode_by_episode(run_dir):
     assert rec["default"]["heldout"][0] == rec["demomix"]["heldout"][0]  # the same model, unfitted on replay
     assert rec["default"]["heldout"][1:] != rec["demomix"]["heldout"][1:]  # fitted on other batches
     assert rec["ens5"]["heldout"][0] != rec["default"]["heldout"][0]  # five pre-trained members
+
+
+def test_diagnose_learned_ablation_evaluates_a_run_with_and_without_its_learned_term(run_dir, capsys):
+    """``bin/diagnose.py --learned-ablation``: the trained policy's returns are the library's
+    evaluation of it on the same key, the ablated one's learned term is zero, the paired difference
+    is the two returns', and no relative reward is made up where the demonstrator's return is 0 (the
+    tiny run's 10 steps)."""
+    from ganmpc_jax.models import without_learned_term
+    from ganmpc_jax.train import compiled, policy_of
+
+    diagnose = _bin_script("diagnose")
+    diagnose.learned_ablation(str(run_dir), 2, 10)
+    out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    resolved, models, hparams, physics, data, _, state = load_state(run_dir)
+    policy = policy_of(state, hparams)
+    key = jax.random.PRNGKey(500_000 + int(resolved["seed"]))
+    trained = np.asarray(compiled(models).evaluate(key, policy, physics, 2, 10))
+    np.testing.assert_allclose(out["trained"]["returns"], trained.round(1), atol=0.051)
+    ablated = without_learned_term(policy.cost)
+    assert all(not np.any(np.asarray(w)) for p, w in jax.tree_util.tree_flatten_with_path(ablated.net)[0]
+               if any(getattr(k, "key", None) == "out" for k in p))
+    diff = np.asarray(out["trained"]["returns"]) - np.asarray(out["without_learned"]["returns"])
+    np.testing.assert_allclose(out["trained_minus_without"]["mean_return"], diff.mean(), atol=0.11)
+    demo = float(data.demo_return)
+    assert out["trained"]["relative"] == (None if demo <= 0 else pytest.approx(trained.mean() / demo, abs=1e-3))
+    assert out["episodes"] == 2 and out["seed"] == 3 and out["eval_key"] == 500_003
