@@ -214,6 +214,10 @@ def _parser() -> argparse.ArgumentParser:
     w.add_argument("--eval-together", type=_eval_together, metavar="N|all",
                    help="grid points per evaluation call, each call's points saved as it ends (default: 1 on a CPU, "
                         "where it is as fast as all and a cut-short evaluation loses at most one point; all on a GPU)")
+    w.add_argument("--train-together", type=_eval_together, metavar="N|all", default="all",
+                   help="grid points per training call, each call's points saved as it ends (default all: one "
+                        "compiled call, the fastest; fewer keep the finished calls' points of a sweep cut short in "
+                        "training, e.g. by a time limit, and --resume trains only the rest)")
 
     v = sub.add_parser("render", help="an MP4 of a run's policy beside a demonstration (needs ganmpc-jax[render])")
     v.add_argument("run_dir", type=pathlib.Path)
@@ -540,7 +544,7 @@ def _tables(text: str) -> list[str]:
 
 
 def _eval_together(text: str) -> int | str:
-    """``--eval-together``: a whole number >= 1 or ``all``."""
+    """``--eval-together`` and ``--train-together``: a whole number >= 1 or ``all``."""
     if text.strip() == "all":
         return "all"
     try:
@@ -679,7 +683,8 @@ def cmd_sweep(args) -> int:
     t0 = time.time()
     log = lambda s: print(f"[{time.time() - t0:7.1f}s] {s}", file=sys.stderr, flush=True)  # noqa: E731
     sweep.run_sweep(args.task, args.algo, points, args.out, preset=args.preset, overrides=overrides, log=log,
-                    quiet=args.quiet, resume=args.resume, eval_together=_together(args.eval_together, len(points)))
+                    quiet=args.quiet, resume=args.resume, eval_together=_together(args.eval_together, len(points)),
+                    train_together=_together(args.train_together, len(points)))
     print((args.out / "summary.md").read_text())
     return 0
 

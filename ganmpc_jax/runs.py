@@ -23,6 +23,7 @@ from ganmpc_jax.errors import RunError  # noqa: F401  (re-exported: runs.RunErro
 import datetime
 import json
 import pathlib
+import shutil
 from typing import Any, Callable, NamedTuple
 
 import jax
@@ -122,10 +123,14 @@ def save_trained(folder: str | pathlib.Path, *, config: TrainConfig, hparams: HP
     and last ``trained.json`` (wall time, device, date), whose presence says the folder is complete.
 
     ``demos`` is the demonstrations' ``.npz`` path, ``None`` for the task's shipped set, or
-    :data:`IN_MEMORY`.
+    :data:`IN_MEMORY`. A checkpoint ``n_mpc`` already in a folder without ``trained.json`` is a save
+    cut short (or a run whose training was cut short), not a run: it is replaced.
     """
     folder = pathlib.Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
+    stale = folder / "checkpoints" / str(int(config.n_mpc))
+    if stale.is_dir() and not (folder / "trained.json").is_file():
+        shutil.rmtree(stale)
     device = str(jax.devices()[0].device_kind)
     (folder / "config.json").write_text(json.dumps(dict(
         config=config.to_dict(), hparams=hparams.to_dict(), physics=dict(physics),

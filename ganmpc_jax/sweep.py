@@ -8,9 +8,10 @@ metric per iteration), ``checkpoints/<n_mpc>/`` (the trained state, orbax) and `
 ``ganmpc-jax eval`` / ``render`` and :func:`ganmpc_jax.load_policy` take it. Training and evaluation
 are two compiled programs and the checkpoints are written between them; the evaluation goes a
 point a call on a CPU (all at once on an accelerator), each point's ``eval.json`` saved as its call
-ends. A sweep stopped during its evaluation keeps every trained point and every point evaluated,
-and ``resume=True`` (``ganmpc-jax sweep --resume``) restores them and evaluates the rest without
-training again. ``summary.json`` / ``summary.md`` list them all.
+ends. The training is one call for all points unless ``train_together`` splits it (each call's
+points saved as it ends). A sweep stopped keeps every point trained and every point evaluated, and
+``resume=True`` (``ganmpc-jax sweep --resume``) restores them, trains the points not yet trained
+and evaluates the rest. ``summary.json`` / ``summary.md`` list them all.
 
     >>> points = grid({"pole_mass": [1.0, 3.0]}, {"lr": [1e-4, 1e-3]}, seeds=2)   # 8 runs
 """
@@ -122,21 +123,17 @@ def _saved_eval(folder: pathlib.Path, point: dict, cfg, log) -> dict | None:
 
 
 def trained_points(out: pathlib.Path, points: list[dict], *, config: dict, hparams: list[dict], preset: str,
-                   demos: str | None) -> bool:
-    """Whether ``out`` holds every point of this sweep trained (each folder's ``trained.json``, which
-    :func:`~ganmpc_jax.runs.save_trained` writes last) with these settings: ``False`` where none is
-    trained; one :class:`~ganmpc_jax.errors.RunError` naming the folder where only some are, or
-    where a point was trained with other settings (``config``, ``hparams``: as ``config.json``
-    records them), so that nothing saved is overwritten or mixed into another sweep."""
+                   demos: str | None) -> list[int]:
+    """The indices of the points of this sweep that ``out`` holds trained (each folder's
+    ``trained.json``, which :func:`~ganmpc_jax.runs.save_trained` writes last) with these settings,
+    in order (empty where none is); one :class:`~ganmpc_jax.errors.RunError` naming the folder where
+    a point was trained with other settings (``config``, ``hparams``: as ``config.json`` records
+    them), so that nothing saved is overwritten or mixed into another sweep. A point whose folder
+    has no ``trained.json`` (a training call cut short) is not trained."""
     folders = [pathlib.Path(out) / _name(p) for p in points]
-    done = [(f / "trained.json").is_file() for f in folders]
-    if not any(done):
-        return False
-    if not all(done):
-        missing = [f.name for f, d in zip(folders, done) if not d]
-        raise RunError(f"{out}: points {missing} are not trained (no trained.json) while others are; a sweep trains "
-                       "its points together, so continue it in another --out")
-    for f, p, hp in zip(folders, points, hparams):
+    done = [i for i, f in enumerate(folders) if (f / "trained.json").is_file()]
+    for i in done:
+        f, p, hp = folders[i], points[i], hparams[i]
         try:
             old = json.loads((f / "config.json").read_text())
             if not isinstance(old, dict):
@@ -154,22 +151,27 @@ def trained_points(out: pathlib.Path, points: list[dict], *, config: dict, hpara
         if diff:
             raise RunError(f"{f}: trained with other settings than this sweep's ({', '.join(diff)} differ); "
                            "choose another --out")
-    return True
+    return done
 
 
 def run_sweep(task: str, algo: str, points: list[dict], out: pathlib.Path, *, preset: str = "paper",
               overrides: dict | None = None, demos=None, log=lambda s: None, quiet: bool = True,
-              resume: bool = False, eval_together: int | None = None) -> list[dict]:
-    """Trains every grid point in one compiled, vmapped call, saves each point's run folder and
-    checkpoint, then evaluates them, ``eval_together`` points a call, each call's points saving
-    their ``eval.json`` as it ends. Unless ``quiet``, ``log`` also gets a line per training
-    iteration and evaluation tenth (means over the points of the call;
-    :class:`ganmpc_jax.reproduce.CellProgress`).
+              resume: bool = False, eval_together: int | None = None,
+              train_together: int | None = None) -> list[dict]:
+    """Trains the grid points in compiled, vmapped calls (one for all unless ``train_together``),
+    saving each call's points' run folders and checkpoints as it ends, then evaluates them,
+    ``eval_together`` points a call, each call's points saving their ``eval.json`` as it ends.
+    Unless ``quiet``, ``log`` also gets a line per training iteration and evaluation tenth (means
+    over the points of the call; :class:`ganmpc_jax.reproduce.CellProgress`).
 
-    ``resume``: where ``out`` holds every point trained with these settings (a sweep cut short in its
-    evaluation), restore their checkpoints, keep the evaluations saved (a point's ``eval.json`` with
+    ``resume``: restore the points that ``out`` holds trained with these settings (a sweep cut short),
+    train the others, keep the evaluations saved of the points restored (a point's ``eval.json`` with
     this sweep's checkpoint, key, episodes and length) and evaluate the rest (:func:`trained_points`;
-    same returns as the uncut sweep); where it holds none, train as without it.
+    the same returns as an uncut sweep, up to rounding); where it holds none, train as without it.
+
+    ``train_together``: points per training call (``None``: all in one, the fastest where they fit);
+    a smaller number keeps the points of each finished call when a sweep is cut short in training
+    (e.g. by a time limit), so that ``resume`` continues from them.
 
     ``eval_together``: points per evaluation call; ``None``:
     :func:`ganmpc_jax.reproduce.default_eval_together` (one on a CPU, where it is as fast and a
@@ -183,7 +185,12 @@ def run_sweep(task: str, algo: str, points: list[dict], out: pathlib.Path, *, pr
 
     Returns:
       One record per point: its physics, hyperparameters, seed, returns, relative reward.
+
+    Raises:
+      ValueError: ``train_together`` below 1.
     """
+    if train_together is not None and train_together < 1:
+        raise ValueError(f"train_together must be >= 1 or None, got {train_together}")
     out = pathlib.Path(out)
     cfg, _ = config_lib.resolve(task, algo, preset, overrides)  # static settings: one per sweep
     if isinstance(demos, demos_lib.Demos):
@@ -199,37 +206,56 @@ def run_sweep(task: str, algo: str, points: list[dict], out: pathlib.Path, *, pr
     keys = jnp.stack([jax.random.PRNGKey(p["seed"]) for p in points])
     eval_keys = jnp.stack([jax.random.PRNGKey(eval_seed(p["seed"])) for p in points])
     device = str(jax.devices()[0].device_kind)
-    restore = resume and trained_points(out, points, config=cfg.to_dict(), hparams=[h.to_dict() for h in hps],
-                                        preset=preset, demos=demos_ref)
+    restored = trained_points(out, points, config=cfg.to_dict(), hparams=[h.to_dict() for h in hps],
+                              preset=preset, demos=demos_ref) if resume else []
+    fresh = [i for i in range(len(points)) if i not in restored]
+    together = max(1, len(fresh) if train_together is None else min(train_together, len(fresh)))
+    calls = -(-len(fresh) // together) if fresh else 0
     runs = f"{len(points)} run{'s' if len(points) != 1 else ''} of {task} {algo}"
-    log(f"{runs}: trained before ({out}); restoring them ..." if restore
-        else f"{runs}: training in one compiled call ...")
-    t0 = time.time()
-
-    def save_points(states, metrics):  # between the two programs: each point's folder and checkpoint
-        for i, p in enumerate(points):
-            save_trained(out / _name(p), config=cfg, hparams=hps[i], physics=p["physics"], seed=p["seed"],
-                         preset=preset, demos=demos_ref, state=jax.tree.map(lambda x: x[i], states),
-                         metrics={k: np.asarray(v)[i] for k, v in metrics.items()}, train_wall_s=time.time() - t0)
-        log(f"{len(points)} runs trained in {time.time() - t0:.0f}s; checkpoints saved; evaluating ...")
-
-    progress = None if quiet else CellProgress("sweep", len(points), cfg.n_mpc, log)
-    if restore:
-        states, metrics, _ = load_trained([out / _name(p) for p in points], models, hps[0], data)
+    in_calls = "one compiled call" if calls == 1 else f"{calls} compiled calls of up to {together} points"
+    if not fresh:
+        log(f"{runs}: trained before ({out}); restoring them ...")
+    elif restored:
+        log(f"{runs}: {len(restored)} trained before ({out}), restored; training the other {len(fresh)} in {in_calls} ...")
     else:
+        log(f"{runs}: training in {in_calls} ...")
+    t0 = time.time()
+    take = lambda tree, pick: jax.tree.map(lambda x: x[pick], tree)  # noqa: E731
+    progress = None if quiet else CellProgress("sweep", len(points), cfg.n_mpc, log)
+    per_point: dict[int, tuple] = {}  # index -> (state, metrics), each unbatched
+    for c in range(0, len(fresh), together):  # each call's points saved as it ends
+        chunk = fresh[c:c + together]
+        pick = np.asarray(chunk)
+        t_call = time.time()
+        if progress is not None:
+            progress.seeds = len(chunk)  # the training's events come once per point of the call
+            progress.name = "sweep" if len(chunk) == len(points) else "sweep " + ", ".join(_name(points[i]) for i in chunk)
         with listening(progress):
-            states, metrics = jax.block_until_ready(
-                compiled_train_grid(models, (True, True), progress is not None)(keys, hp, physics, data))
-        save_points(states, metrics)
+            states, metrics = jax.block_until_ready(compiled_train_grid(models, (True, True), progress is not None)(
+                keys[pick], take(hp, pick), take(physics, pick), data))
+        for j, i in enumerate(chunk):
+            p = points[i]
+            state_i, metrics_i = take(states, j), {k: np.asarray(v)[j] for k, v in metrics.items()}
+            save_trained(out / _name(p), config=cfg, hparams=hps[i], physics=p["physics"], seed=p["seed"],
+                         preset=preset, demos=demos_ref, state=state_i, metrics=metrics_i,
+                         train_wall_s=time.time() - t_call)
+            per_point[i] = (state_i, metrics_i)
+        what = f"{len(chunk)} runs" if len(chunk) == len(points) else ", ".join(_name(points[i]) for i in chunk)
+        log(f"{what} trained in {time.time() - t_call:.0f}s; checkpoints saved"
+            + ("; evaluating ..." if c + together >= len(fresh) else ""))
+    if restored:
+        states, metrics, _ = load_trained([out / _name(points[i]) for i in restored], models, hps[0], data)
+        for j, i in enumerate(restored):
+            per_point[i] = (take(states, j), {k: np.asarray(v)[j] for k, v in metrics.items()})
+    states = jax.tree.map(lambda *xs: jnp.stack(xs), *[per_point[i][0] for i in range(len(points))])
 
     demo = float(data.demo_return)
     # Saved evaluations count only for points restored, not for points this process trained afresh.
-    done = {} if not restore else {i: r for i, p in enumerate(points) if (r := _saved_eval(out / _name(p), p, cfg, log))}
+    done = {i: r for i in restored if (r := _saved_eval(out / _name(points[i]), points[i], cfg, log))}
     todo = [i for i in range(len(points)) if i not in done]
     if done:
         log(f"{len(done)} point(s) evaluated before (their eval.json); evaluating {len(todo)}")
     run = compiled_eval_grid(models, (True, True), progress is not None)
-    take = lambda tree, pick: jax.tree.map(lambda x: x[pick], tree)  # noqa: E731
 
     def save(i, returns, wall_s, together):  # a point's eval.json, as its call ends
         p = points[i]
@@ -254,7 +280,8 @@ def run_sweep(task: str, algo: str, points: list[dict], out: pathlib.Path, *, pr
     settings = dict(sorted((overrides or {}).items()))
     point_means = _point_means(records)
     (out / "summary.json").write_text(json.dumps(dict(task=task, algo=algo, preset=preset, settings=settings,
-                                                      wall_s=wall, device=device, trained_before=bool(restore),
+                                                      wall_s=wall, device=device, trained_before=len(restored) == len(points),
+                                                      points_trained_before=sorted(_name(points[i]) for i in restored),
                                                       evaluated_before=sorted(_name(points[i]) for i in done
                                                                               if i not in todo),
                                                       date=date, runs=records, points=point_means), indent=1))

@@ -84,10 +84,26 @@ def test_sweep_points_equal_runs_made_one_at_a_time(tmp_path):
     with pytest.raises(RunError, match=f"{recs[0]['name']}: trained with other settings.*config differ"):
         sweep.run_sweep("cartpole", "bc", pts, tmp_path / "s", preset="smoke", overrides=dict(TINY, bc_epochs=3),
                         demos=demo_file, resume=True)
-    (tmp_path / "s" / recs[0]["name"] / "trained.json").unlink()
-    with pytest.raises(RunError, match=f"\\['{recs[0]['name']}'\\] are not trained"):
-        sweep.run_sweep("cartpole", "bc", pts, tmp_path / "s", preset="smoke", overrides=TINY, demos=demo_file,
-                        resume=True)
+    # Cut short in its training, a call of points at a time (train_together): the points of the calls
+    # that ended are restored, the others trained (two calls of one here) and every point evaluated
+    # whose evaluation was not kept, to the returns of the sweep trained in one call.
+    (tmp_path / "s" / "summary.json").unlink()
+    for n in (names[0], names[2]):
+        (tmp_path / "s" / n / "trained.json").unlink()
+    kept_at = (folder / "trained.json").stat().st_mtime_ns
+    logs = []
+    again = sweep.run_sweep("cartpole", "bc", pts, tmp_path / "s", preset="smoke", overrides=TINY, demos=demo_file,
+                            log=logs.append, resume=True, train_together=1)
+    assert "2 trained before" in logs[0] and "training the other 2 in 2 compiled calls of up to 1 points" in logs[0], logs
+    assert [n for n in names if any(s.startswith(f"{n} trained in") for s in logs)] == [names[0], names[2]], logs
+    assert (folder / "trained.json").stat().st_mtime_ns == kept_at
+    assert [n for n in names if any(f"{n} evaluated in" in s for s in logs)] == [names[0], names[2]], logs
+    np.testing.assert_allclose([r["returns"] for r in again], [r["returns"] for r in recs], rtol=1e-4, atol=1e-4)
+    summary = json.loads((tmp_path / "s" / "summary.json").read_text())
+    assert summary["trained_before"] is False and summary["points_trained_before"] == sorted([names[1], names[3]])
+    with pytest.raises(ValueError, match="train_together must be >= 1"):
+        sweep.run_sweep("cartpole", "bc", pts, tmp_path / "s2", preset="smoke", overrides=TINY, demos=demo_file,
+                        train_together=0)
 
 
 def test_summary_names_fixed_settings_and_averages_each_points_seeds():
@@ -114,6 +130,7 @@ def test_summary_names_fixed_settings_and_averages_each_points_seeds():
     (["sweep", "--task", "pendulum", "--set", "lr=3"], "--set"),
     (["sweep", "--task", "pendulum", "--polyak", "1.5"], "polyak"),
     (["sweep", "--task", "pendulum", "--eval-together", "0"], "--eval-together: '0': a whole number >= 1 or all"),
+    (["sweep", "--task", "pendulum", "--train-together", "x"], "--train-together: 'x': a whole number >= 1 or all"),
 ])
 def test_sweep_bad_input_is_one_line(argv, needle, capsys, tmp_path):
     assert cli.main(argv + ["--out", str(tmp_path / "w")]) == 2
