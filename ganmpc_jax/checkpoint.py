@@ -65,7 +65,10 @@ def restore(directory: str | pathlib.Path, like: Any, step: int | None = None) -
     step = latest_step(directory) if step is None else step
     if step is None:
         raise CheckpointError(f"no checkpoint found in {directory}")
-    abstract = jax.tree.map(ocp.utils.to_shape_dtype_struct, like)
+    # Each leaf restored onto this process's default device, whatever the devices that saved it (a
+    # run trained on a GPU restores on a CPU): without a sharding, orbax asks for the saving topology.
+    here = jax.sharding.SingleDeviceSharding(jax.devices()[0])
+    abstract = jax.tree.map(lambda x: _placed(ocp.utils.to_shape_dtype_struct(x), here), like)
     try:
         with _manager(directory, create=False) as mngr:
             state = mngr.restore(int(step), args=ocp.args.StandardRestore(abstract))
@@ -78,6 +81,13 @@ def restore(directory: str | pathlib.Path, like: Any, step: int | None = None) -
         raise CheckpointError(f"cannot restore checkpoint {step} from {directory}: {type(e).__name__}: "
                               f"{text[:600]}") from None
     return int(step), jax.tree.map(_uncommitted, state)
+
+
+def _placed(x: Any, sharding) -> Any:
+    """A ``jax.ShapeDtypeStruct`` leaf given ``sharding`` (other leaves unchanged)."""
+    if isinstance(x, jax.ShapeDtypeStruct):
+        return jax.ShapeDtypeStruct(x.shape, x.dtype, sharding=sharding)
+    return x
 
 
 def _uncommitted(x: Any) -> Any:
