@@ -212,11 +212,13 @@ def run_sweep(task: str, algo: str, points: list[dict], out: pathlib.Path, *, pr
     together = max(1, len(fresh) if train_together is None else min(train_together, len(fresh)))
     calls = -(-len(fresh) // together) if fresh else 0
     runs = f"{len(points)} run{'s' if len(points) != 1 else ''} of {task} {algo}"
-    in_calls = "one compiled call" if calls == 1 else f"{calls} compiled calls of up to {together} points"
+    in_calls = ("one compiled call" if calls == 1
+                else f"{calls} compiled calls of up to {together} point{'s' if together != 1 else ''}")
     if not fresh:
         log(f"{runs}: trained before ({out}); restoring them ...")
     elif restored:
-        log(f"{runs}: {len(restored)} trained before ({out}), restored; training the other {len(fresh)} in {in_calls} ...")
+        log(f"{runs}: {len(restored)} trained before ({out}), restored; "
+            f"training the other {len(fresh)} in {in_calls} ...")
     else:
         log(f"{runs}: training in {in_calls} ...")
     t0 = time.time()
@@ -229,7 +231,8 @@ def run_sweep(task: str, algo: str, points: list[dict], out: pathlib.Path, *, pr
         t_call = time.time()
         if progress is not None:
             progress.seeds = len(chunk)  # the training's events come once per point of the call
-            progress.name = "sweep" if len(chunk) == len(points) else "sweep " + ", ".join(_name(points[i]) for i in chunk)
+            progress.name = ("sweep" if len(chunk) == len(points)
+                             else "sweep " + ", ".join(_name(points[i]) for i in chunk))
         with listening(progress):
             states, metrics = jax.block_until_ready(compiled_train_grid(models, (True, True), progress is not None)(
                 keys[pick], take(hp, pick), take(physics, pick), data))

@@ -94,7 +94,8 @@ def test_sweep_points_equal_runs_made_one_at_a_time(tmp_path):
     logs = []
     again = sweep.run_sweep("cartpole", "bc", pts, tmp_path / "s", preset="smoke", overrides=TINY, demos=demo_file,
                             log=logs.append, resume=True, train_together=1)
-    assert "2 trained before" in logs[0] and "training the other 2 in 2 compiled calls of up to 1 points" in logs[0], logs
+    assert "2 trained before" in logs[0], logs
+    assert "training the other 2 in 2 compiled calls of up to 1 point ..." in logs[0], logs
     assert [n for n in names if any(s.startswith(f"{n} trained in") for s in logs)] == [names[0], names[2]], logs
     assert (folder / "trained.json").stat().st_mtime_ns == kept_at
     assert [n for n in names if any(f"{n} evaluated in" in s for s in logs)] == [names[0], names[2]], logs
