@@ -224,7 +224,7 @@ def run_sweep(task: str, algo: str, points: list[dict], out: pathlib.Path, *, pr
     t0 = time.time()
     take = lambda tree, pick: jax.tree.map(lambda x: x[pick], tree)  # noqa: E731
     progress = None if quiet else CellProgress("sweep", len(points), cfg.n_mpc, log)
-    per_point: dict[int, tuple] = {}  # index -> (state, metrics), each unbatched
+    per_point: dict[int, object] = {}  # index -> its trained state, unbatched
     for c in range(0, len(fresh), together):  # each call's points saved as it ends
         chunk = fresh[c:c + together]
         pick = np.asarray(chunk)
@@ -242,15 +242,15 @@ def run_sweep(task: str, algo: str, points: list[dict], out: pathlib.Path, *, pr
             save_trained(out / _name(p), config=cfg, hparams=hps[i], physics=p["physics"], seed=p["seed"],
                          preset=preset, demos=demos_ref, state=state_i, metrics=metrics_i,
                          train_wall_s=time.time() - t_call)
-            per_point[i] = (state_i, metrics_i)
+            per_point[i] = state_i
         what = f"{len(chunk)} runs" if len(chunk) == len(points) else ", ".join(_name(points[i]) for i in chunk)
         log(f"{what} trained in {time.time() - t_call:.0f}s; checkpoints saved"
             + ("; evaluating ..." if c + together >= len(fresh) else ""))
     if restored:
-        states, metrics, _ = load_trained([out / _name(points[i]) for i in restored], models, hps[0], data)
+        states, _, _ = load_trained([out / _name(points[i]) for i in restored], models, hps[0], data)
         for j, i in enumerate(restored):
-            per_point[i] = (take(states, j), {k: np.asarray(v)[j] for k, v in metrics.items()})
-    states = jax.tree.map(lambda *xs: jnp.stack(xs), *[per_point[i][0] for i in range(len(points))])
+            per_point[i] = take(states, j)
+    states = jax.tree.map(lambda *xs: jnp.stack(xs), *[per_point[i] for i in range(len(points))])
 
     demo = float(data.demo_return)
     # Saved evaluations count only for points restored, not for points this process trained afresh.
