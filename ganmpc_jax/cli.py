@@ -260,6 +260,12 @@ def _parser() -> argparse.ArgumentParser:
                        help="JAX's persistent compilation cache, so that a second run of the same configuration "
                             f"skips compiling (default $GANMPC_JAX_CACHE or {_default_cache_dir()})")
         c.add_argument("--no-compile-cache", action="store_true", help="compile everything afresh in this process")
+
+    m = sub.add_parser("compare", help="sweep folders against a base sweep, seed for seed (the rule for adopting "
+                       "an option: higher at every seed and by more than the differences' std)")
+    m.add_argument("base", type=pathlib.Path, help="the reference sweep folder (one hyperparameter point per physics)")
+    m.add_argument("arms", type=pathlib.Path, nargs="+", help="sweep folders to compare with it")
+    m.add_argument("--json", type=pathlib.Path, metavar="FILE", help="also write the comparisons as JSON")
     return p
 
 
@@ -273,7 +279,7 @@ def _enable_compile_cache(args) -> pathlib.Path | None:
 
     Every program is cached however quick its compile (JAX's default skips those under a second),
     since a run's many small programs add up. Returns the folder, or None when turned off."""
-    if getattr(args, "no_compile_cache", False):
+    if getattr(args, "no_compile_cache", False) or not hasattr(args, "compile_cache"):  # compare compiles nothing
         return None
     folder = args.compile_cache or pathlib.Path(os.environ.get("GANMPC_JAX_CACHE") or _default_cache_dir())
     try:
@@ -803,6 +809,20 @@ def cmd_demos(args) -> int:
     return 0
 
 
+def cmd_compare(args) -> int:
+    from ganmpc_jax import compare
+
+    found = compare.compare_sweeps(args.base, args.arms)
+    if args.json:
+        try:
+            args.json.parent.mkdir(parents=True, exist_ok=True)
+            args.json.write_text(json.dumps(found, indent=1))
+        except OSError as e:
+            raise CliError(f"--json {args.json}: cannot write it ({e.strerror or e})") from None
+    print(compare.compare_markdown(args.base, found))
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     from ganmpc_jax.errors import CheckpointError, DemoError, RunError, TableError
 
@@ -811,7 +831,7 @@ def main(argv: list[str] | None = None) -> int:
         _enable_compile_cache(args)
         return {"train": cmd_train, "eval": cmd_eval, "expert": cmd_expert, "demos": cmd_demos,
                 "reproduce": cmd_reproduce, "export": cmd_export,
-                "sweep": cmd_sweep, "render": cmd_render}[args.command](args)
+                "sweep": cmd_sweep, "render": cmd_render, "compare": cmd_compare}[args.command](args)
     except CliError as e:
         print(f"ganmpc-jax: error: {e}", file=sys.stderr)
         return 2

@@ -45,6 +45,7 @@ import jax
 import numpy as np
 
 from ganmpc_jax import config as config_lib, demos as demos_lib, envs, evaluate as evaluate_lib
+from ganmpc_jax.compare import paired_verdict
 from ganmpc_jax.agent import make_models
 from ganmpc_jax.errors import TableError
 from ganmpc_jax.evaluate import eval_seed, relative_reward
@@ -652,7 +653,8 @@ def compare_rows(task: str, records: list[dict]) -> list[dict[str, Any]]:
     where both were run: ``{label, algo, baseline, diff (mean of the per-seed differences), diffs,
     above (how many seeds GAN's is higher), n, verdict, devices_differ}``. ``verdict`` is ``above`` (``below``) when
     GAN's mean is higher (lower) at every seed and the mean difference exceeds the per-seed
-    differences' std (ddof 0) -- the rule this project sets before adopting an option -- ``level``
+    differences' std (ddof 0) -- the rule this project sets before adopting an option,
+    :func:`ganmpc_jax.compare.paired_verdict` -- ``level``
     otherwise, and ``unpaired`` when the two cells' seeds differ (then ``diff`` is of the means).
     ``devices_differ``: the two cells were run on different devices (the same key then gives
     different numerics, so the pairing is looser)."""
@@ -671,15 +673,9 @@ def compare_rows(task: str, records: list[dict]) -> list[dict[str, Any]]:
                                     above=None, n=None, verdict="unpaired", devices_differ=devices_differ))
                     continue
                 d = np.asarray(g["seed_means"], float) - np.asarray(b["seed_means"], float)
-                mean, spread, above = float(d.mean()), float(d.std()), int((d > 0).sum())
-                if above == d.size and mean > spread:
-                    verdict = "above"
-                elif np.all(d < 0) and -mean > spread:
-                    verdict = "below"
-                else:
-                    verdict = "level"
-                out.append(dict(label=lab, algo=algo, baseline=base, diff=mean, diffs=d.tolist(), above=above,
-                                n=int(d.size), verdict=verdict, devices_differ=devices_differ))
+                v = paired_verdict(d)
+                out.append(dict(label=lab, algo=algo, baseline=base, diff=v["diff"], diffs=d.tolist(), above=v["above"],
+                                n=v["n"], verdict=v["verdict"], devices_differ=devices_differ))
     return out
 
 

@@ -7,7 +7,7 @@ import jax
 import numpy as np
 import pytest
 
-from ganmpc_jax import cli, config as config_lib, demos, envs, sweep
+from ganmpc_jax import cli, compare, config as config_lib, demos, envs, sweep
 from ganmpc_jax.agent import make_models
 from ganmpc_jax.errors import RunError
 from ganmpc_jax.evaluate import eval_seed
@@ -60,6 +60,20 @@ def test_sweep_points_equal_runs_made_one_at_a_time(tmp_path):
     summary = json.loads((tmp_path / "s" / "summary.json").read_text())
     assert len(summary["runs"]) == 4 and "| pole_mass3_lr_bc0.01_s0 |" in (tmp_path / "s" / "summary.md").read_text()
     assert summary["settings"]["eval_len"] == 10 and len(summary["points"]) == 4  # one seed per point
+    # `ganmpc-jax compare` reads this summary: against a base of its lr_bc 1e-4 points, those points
+    # are level (a difference of 0) and the 1e-2 points differ by their own relative rewards' gap.
+    base = tmp_path / "base"
+    base.mkdir()
+    (base / "summary.json").write_text(json.dumps(dict(summary, runs=[r for r in summary["runs"]
+                                                                      if r["hparams"]["lr_bc"] == 1e-4])))
+    found = compare.compare_sweeps(base, [tmp_path / "s"])
+    assert len(found) == 4 and [c["diff"] for c in found if c["hparams"]["lr_bc"] == 1e-4] == [0.0, 0.0]
+    by = {(r["physics"]["pole_mass"], r["hparams"]["lr_bc"]): r["relative_reward"] for r in recs}
+    for c in found:
+        m = c["physics"]["pole_mass"]
+        assert c["diffs"] == [pytest.approx(by[(m, c["hparams"]["lr_bc"])] - by[(m, 1e-4)])]
+    with pytest.raises(RunError, match="several hyperparameter points"):
+        compare.compare_sweeps(tmp_path / "s", [base])
     # Cut short in its evaluation (no summary yet): --resume restores the points and only evaluates,
     # to the same returns; a point trained with other settings, or a sweep half saved, is refused.
     # The points evaluated keep their eval.json; one never evaluated and one whose file is corrupt are
