@@ -6,6 +6,7 @@ Sub-packages and modules:
   ganmpc_jax.models   dynamics, BC policy, next-state predictor, MPC cost, LSTM discriminator.
   ganmpc_jax.train    Algorithm 1: ``init_state``, ``train_step``, ``train``.
   ganmpc_jax.demos    the demonstration format and loader.
+  ganmpc_jax.compare  sweeps against a base sweep, seed for seed, by the project's adoption rule (JSON only).
 
 The most used names are importable from the top (loaded on first use, so ``import ganmpc_jax``
 stays cheap): ``load_policy``, ``train``, ``train_step``, ``init_state``, ``make_models``,
