@@ -673,7 +673,8 @@ def compare_rows(task: str, records: list[dict]) -> list[dict[str, Any]]:
                                     above=None, n=None, verdict="unpaired", devices_differ=devices_differ))
                     continue
                 d = np.asarray(g["seed_means"], float) - np.asarray(b["seed_means"], float)
-                v = paired_verdict(d)
+                v = (paired_verdict(d) if np.all(np.isfinite(d)) else  # a NaN seed mean: level, as before
+                     dict(diff=float(d.mean()), above=int((d > 0).sum()), n=int(d.size), verdict="level"))
                 out.append(dict(label=lab, algo=algo, baseline=base, diff=v["diff"], diffs=d.tolist(), above=v["above"],
                                 n=v["n"], verdict=v["verdict"], devices_differ=devices_differ))
     return out
