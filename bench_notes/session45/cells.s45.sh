@@ -4,12 +4,5 @@
 # configs/ inside).
 # A cell cut short keeps its trained seeds and saved evaluations in /work/cells; the same command resumes it.
 #   usage: bash cells.s45.sh "ALGO VARIANT FOLDER" ...   e.g. "l2-mpc-s|M2 F0 B1|ch45_l2s_M2F0B1"
-P=/work/main/.venv/bin/python
-export PYTHONPATH=/tmp/snaps/s45
-cd /work/cells
-for cell in "$@"; do
-  IFS='|' read -r A V F <<< "$cell"
-  echo "$(date -u +%FT%TZ) start $A $V -> $F"
-  $P -m ganmpc_jax.cli reproduce --table cheetah --algos $A --variants "$V" --seeds 3 --out $F > $F.log 2>&1
-  echo "$(date -u +%FT%TZ) end $F rc $?"
-done
+# The loop that ran is bin/cheetah_cells.sh's (this checkout's .venv, cells in /work/cells).
+exec bash "$(dirname "$0")/../../bin/cheetah_cells.sh" /tmp/snaps/s45 "$@"
