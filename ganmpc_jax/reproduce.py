@@ -655,7 +655,8 @@ def compare_rows(task: str, records: list[dict]) -> list[dict[str, Any]]:
     GAN's mean is higher (lower) at every seed and the mean difference exceeds the per-seed
     differences' std (ddof 0) -- the rule this project sets before adopting an option,
     :func:`ganmpc_jax.compare.paired_verdict` -- ``level``
-    otherwise, and ``unpaired`` when the two cells' seeds differ (then ``diff`` is of the means).
+    otherwise, ``unpaired`` when the two cells' seeds differ (then ``diff`` is of the means), and ``not
+    finite`` when a seed mean of either is NaN or infinite (``nonfinite_seeds`` names them; no verdict).
     ``devices_differ``: the two cells were run on different devices (the same key then gives
     different numerics, so the pairing is looser)."""
     out = []
@@ -673,8 +674,13 @@ def compare_rows(task: str, records: list[dict]) -> list[dict[str, Any]]:
                                     above=None, n=None, verdict="unpaired", devices_differ=devices_differ))
                     continue
                 d = np.asarray(g["seed_means"], float) - np.asarray(b["seed_means"], float)
-                v = (paired_verdict(d) if np.all(np.isfinite(d)) else  # a NaN seed mean: level, as before
-                     dict(diff=float(d.mean()), above=int((d > 0).sum()), n=int(d.size), verdict="level"))
+                if not np.all(np.isfinite(d)):  # a seed that diverged: no verdict, said as such
+                    bad = [int(s) for s, x in zip(g["seeds"], d) if not np.isfinite(x)]
+                    out.append(dict(label=lab, algo=algo, baseline=base, diff=float("nan"), diffs=d.tolist(),
+                                    above=None, n=int(d.size), verdict="not finite", nonfinite_seeds=bad,
+                                    devices_differ=devices_differ))
+                    continue
+                v = paired_verdict(d)
                 out.append(dict(label=lab, algo=algo, baseline=base, diff=v["diff"], diffs=d.tolist(), above=v["above"],
                                 n=v["n"], verdict=v["verdict"], devices_differ=devices_differ))
     return out
@@ -702,6 +708,8 @@ def _comparison_markdown(task: str, records: list[dict]) -> str:
                     cells_.append("not run")
                 elif c["verdict"] == "unpaired":
                     cells_.append(f"{_signed(c['diff'])}, seeds differ")
+                elif c["verdict"] == "not finite":
+                    cells_.append("no verdict: seed " + ", ".join(map(str, c["nonfinite_seeds"])) + " not finite")
                 else:
                     cells_.append(f"{_signed(c['diff'])} ({c['above']}/{c['n']}): {c['verdict']}"
                                   + (" [devices differ]" if c["devices_differ"] else ""))

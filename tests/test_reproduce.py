@@ -484,6 +484,11 @@ def test_gan_mpc_is_compared_with_each_baseline_seed_for_seed(tmp_path):
     # A steady lead smaller than its spread is level, not above.
     shaky = [rec("P1", "gan-mpc", [0.50, 0.60, 0.70]), rec("P1", "bc", [0.49, 0.40, 0.69])]
     assert reproduce.compare_rows("pendulum", shaky)[0]["verdict"] == "level"
+    # A diverged seed gets no verdict, and the markdown names it.
+    nan = [rec("P1", "gan-mpc", [0.50, float("nan"), 0.70]), rec("P1", "bc", [0.40, 0.50, 0.60])]
+    (c,) = reproduce.compare_rows("pendulum", nan)
+    assert c["verdict"] == "not finite" and c["nonfinite_seeds"] == [1] and c["above"] is None
+    assert "| P1 | gan-mpc | no verdict: seed 1 not finite |" in reproduce.write_markdown("pendulum", nan, tmp_path / "n.md")
     md = reproduce.write_markdown("pendulum", recs, tmp_path / "p.md")
     table = md.split("## GAN-MPC against each baseline, row by row")[1]
     assert "above every baseline run in 1 of the 3 rows" in table  # P3 (bc only, won); P1 lost to l2-mpc-s's spread
