@@ -69,6 +69,18 @@ def test_corrupt_file_is_caught_by_the_checksum(tmp_path):
         demos.load(path=path)
 
 
+def test_a_file_that_is_no_npz_is_named_so(tmp_path):
+    """Without a sidecar there is no checksum: a file that is not a zip archive (text, a bare .npy) is
+    refused as such, not with NumPy's advice to unpickle it."""
+    text, npy = tmp_path / "text.npz", tmp_path / "bare.npz"
+    text.write_text("obs,actions\n1,2\n")
+    with open(npy, "wb") as f:
+        np.save(f, np.zeros(3))
+    for path in (text, npy):
+        with pytest.raises(demos.DemoError, match=f"corrupt demo file {path}: not a NumPy .npz archive"):
+            demos.load("pendulum", path)
+
+
 def test_corrupt_sidecar_and_wrong_task(tmp_path):
     path = demos.save(tmp_path / "x.npz", _arrays(), dict(task="pendulum"))
     with pytest.raises(demos.DemoError, match="holds demonstrations of task 'pendulum'"):
