@@ -3,6 +3,7 @@ relative reward and seed separation."""
 
 import hashlib
 import json
+import os
 import pathlib
 import re
 
@@ -495,3 +496,27 @@ def test_gan_mpc_is_compared_with_each_baseline_seed_for_seed(tmp_path):
     assert "| P1 | gan-mpc | +0.100 (3/3): above | not run | -0.007 (2/3): level |" in table
     assert "| P2 | gan-mpc | -0.100 (0/3): below | +0.100, seeds differ | not run |" in table
     assert "[devices differ]" in table.split("| P3 |")[1] and "| P4 |" not in table
+
+
+def test_table_cells_script_checks_its_arguments_and_logs_each_cells_real_status(tmp_path):
+    """``bin/table_cells.sh``: a wrong table or a snapshot without ``ganmpc_jax/`` is refused (exit 2,
+    named); each cell's ``end`` line carries the exit status of its ``reproduce`` (here a stand-in
+    package in the snapshot that exits 3 after writing the arguments it got)."""
+    import subprocess
+
+    script = pathlib.Path(__file__).parents[1] / "bin" / "table_cells.sh"
+    bad = subprocess.run(["bash", str(script), "hopper", str(tmp_path), "a|b|c"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "TABLE 'hopper' is not one of" in bad.stderr
+    bad = subprocess.run(["bash", str(script), "pendulum", str(tmp_path), "a|b|c"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "holds no ganmpc_jax/" in bad.stderr
+    pkg = tmp_path / "snap" / "ganmpc_jax"
+    pkg.mkdir(parents=True)
+    (pkg / "__init__.py").write_text("")
+    (pkg / "cli.py").write_text("import sys\nprint(' '.join(sys.argv[1:]))\nsys.exit(3)\n")
+    cells = tmp_path / "cells"
+    done = subprocess.run(["bash", str(script), "pendulum", str(pkg.parent), "gan-mpc|P4|f1"], capture_output=True,
+                          text=True, env=dict(os.environ, CELLS_DIR=str(cells), CELL_SET="n_dyn=20"))
+    assert done.returncode == 0 and re.search(r"end f1 rc 3$", done.stdout.strip()), done.stdout + done.stderr
+    assert (cells / "f1.log").read_text().split() == ["reproduce", "--table", "pendulum", "--algos", "gan-mpc",
+                                                      "--variants", "P4", "--seeds", "3", "--set", "n_dyn=20",
+                                                      "--out", "f1"]
