@@ -193,15 +193,15 @@ def load(task: str | None = None, path: str | os.PathLike | None = None) -> Demo
         raise DemoError(f"metadata file not found beside the shipped {path}: expected {side} (reinstall the package)")
     else:
         meta = None  # a user's own file without a sidecar: derive what can be derived below
-    with open(path, "rb") as f:
-        magic = f.read(4)
-    if magic not in (b"PK\x03\x04", b"PK\x05\x06"):  # what every .npz (a zip archive) starts with
-        raise DemoError(f"corrupt demo file {path}: not a NumPy .npz archive (it starts with {magic!r}, a zip "
-                        "archive with b'PK\\x03\\x04'); see the README's demonstration format")
     try:
         with np.load(path, allow_pickle=False) as z:
             arrays = {k: z[k] for k in z.files}
     except Exception as e:  # zipfile.BadZipFile, ValueError, OSError...
+        with open(path, "rb") as f:
+            magic = f.read(4)
+        if magic not in (b"PK\x03\x04", b"PK\x05\x06"):  # what every .npz (a zip archive) starts with
+            raise DemoError(f"corrupt demo file {path}: not a NumPy .npz archive (it starts with {magic!r}, a zip "
+                            "archive with b'PK\\x03\\x04'); see the README's demonstration format") from None
         raise DemoError(f"corrupt demo file {path}: {type(e).__name__}: {e}") from None
     validate(arrays, str(path))
     if meta is None:

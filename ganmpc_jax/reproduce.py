@@ -668,21 +668,18 @@ def compare_rows(task: str, records: list[dict]) -> list[dict[str, Any]]:
                 if algo not in here or base not in here:
                     continue
                 g, b = here[algo], here[base]
-                devices_differ = g.get("device") != b.get("device")
+                row = dict(label=lab, algo=algo, baseline=base, devices_differ=g.get("device") != b.get("device"))
                 if list(g["seeds"]) != list(b["seeds"]):
-                    out.append(dict(label=lab, algo=algo, baseline=base, diff=g["mean"] - b["mean"], diffs=None,
-                                    above=None, n=None, verdict="unpaired", devices_differ=devices_differ))
+                    out.append(dict(row, diff=g["mean"] - b["mean"], diffs=None, above=None, n=None, verdict="unpaired"))
                     continue
                 d = np.asarray(g["seed_means"], float) - np.asarray(b["seed_means"], float)
                 if not np.all(np.isfinite(d)):  # a seed that diverged: no verdict, said as such
                     bad = [int(s) for s, x in zip(g["seeds"], d) if not np.isfinite(x)]
-                    out.append(dict(label=lab, algo=algo, baseline=base, diff=float("nan"), diffs=d.tolist(),
-                                    above=None, n=int(d.size), verdict="not finite", nonfinite_seeds=bad,
-                                    devices_differ=devices_differ))
+                    out.append(dict(row, diff=float("nan"), diffs=d.tolist(), above=None, n=int(d.size),
+                                    verdict="not finite", nonfinite_seeds=bad))
                     continue
                 v = paired_verdict(d)
-                out.append(dict(label=lab, algo=algo, baseline=base, diff=v["diff"], diffs=d.tolist(), above=v["above"],
-                                n=v["n"], verdict=v["verdict"], devices_differ=devices_differ))
+                out.append(dict(row, diff=v["diff"], diffs=d.tolist(), above=v["above"], n=v["n"], verdict=v["verdict"]))
     return out
 
 
